@@ -1,0 +1,128 @@
+"""A module declared in one place, as in a GenoM3 `.gen` file.
+
+A `Component` lists its posters (output ports), inputs (other modules' posters it reads), execution
+tasks (with periods), and services: `Control` requests, answered at once by the control task, and
+`Activity` requests, whose codels run in an execution task and whose reply is sent when the
+activity ends. Codels are plain functions of a context; an activity codel returns the next state
+(run at once), `Pause(state)` (resume at the task's next period) or `ETHER` (done), or raises
+`GenomError` with one of the exceptions the service `throws`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping, Sequence
+
+ETHER = "ether"  # GenoM's terminal state: the activity is over
+
+
+@dataclass(frozen=True)
+class Pause:
+    """Codel result: yield the task until its next period, then resume in `state`."""
+
+    state: str
+
+
+class GenomError(Exception):
+    """An exception a request replies with: `name` is `module::name` (or a bare name of the module)."""
+
+    def __init__(self, name: str, detail: str = ""):
+        super().__init__(f"{name}: {detail}" if detail else name)
+        self.name = name
+        self.detail = detail
+
+
+class BadInput(GenomError):
+    """Raised by validators: the request is refused before anything changes (`genom::bad_input`)."""
+
+    def __init__(self, detail: str):
+        super().__init__("genom::bad_input", detail)
+
+
+@dataclass(frozen=True)
+class Poster:
+    """An output port: latched topic `/<instance>/<name>` (RELIABLE, TRANSIENT_LOCAL, KEEP_LAST 1)."""
+
+    name: str
+    type: type
+
+
+@dataclass(frozen=True)
+class Input:
+    """An input port: another module's poster (absolute topic) read by this one; last value kept."""
+
+    name: str
+    topic: str
+    type: type
+
+
+@dataclass(frozen=True)
+class Task:
+    """An execution task: a thread running its activities' codels every `period` seconds.
+
+    period 0 means aperiodic: the task runs only while it has activities, as fast as they go.
+    `permanent(m)`, if given, runs every cycle (e.g. a servo loop writing a state poster).
+    """
+
+    name: str
+    period: float = 0.0
+    permanent: Callable | None = None
+
+
+@dataclass(frozen=True)
+class Control:
+    """A control request: `codel(c)` fills `c.rep` at once; never blocked by activities."""
+
+    name: str
+    type: type
+    codel: Callable
+    validate: Callable | None = None
+    throws: Sequence[str] = ()
+    allow_nan: bool = False
+
+
+@dataclass(frozen=True)
+class Activity:
+    """An execution request: codels {state: fn} run in `task`, starting at `start`.
+
+    `interrupts` names the requests whose running activities are stopped before this one starts
+    (they reply `genom::interrupted`); a request that does not interrupt itself is refused with
+    `genom::busy` while an instance of it runs. An optional `stop` codel runs on interruption.
+    """
+
+    name: str
+    type: type
+    task: str
+    codels: Mapping[str, Callable]
+    interrupts: Sequence[str] = ()
+    throws: Sequence[str] = ()
+    validate: Callable | None = None
+    allow_nan: bool = False
+    start: str = "start"
+
+
+@dataclass(frozen=True)
+class Component:
+    """A GenoM module: the whole declaration. `init(m)` returns the internal data (ids, SDI)."""
+
+    name: str
+    services: Sequence[Control | Activity]
+    posters: Sequence[Poster] = ()
+    inputs: Sequence[Input] = ()
+    tasks: Sequence[Task] = ()
+    parameters: Mapping[str, Any] = field(default_factory=dict)
+    init: Callable | None = None
+
+    def __post_init__(self):
+        names = [s.name for s in self.services]
+        if len(set(names)) != len(names):
+            raise ValueError(f"{self.name}: duplicate service names {names}")
+        tasks = {t.name for t in self.tasks}
+        for s in self.services:
+            if isinstance(s, Activity):
+                if s.task not in tasks:
+                    raise ValueError(f"{self.name}.{s.name}: unknown task {s.task!r}")
+                if s.start not in s.codels:
+                    raise ValueError(f"{self.name}.{s.name}: no codel for state {s.start!r}")
+                unknown = set(s.interrupts) - set(names)
+                if unknown:
+                    raise ValueError(f"{self.name}.{s.name}: interrupts unknown {sorted(unknown)}")

@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# make test: every test, on this machine only: a fresh ROS_DOMAIN_ID and a temporary ROS_LOG_DIR.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+source "$root/env.sh"
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+export ROS_DOMAIN_ID="${IMAP_TEST_DOMAIN_ID:-$(( (RANDOM % 100) + 1 ))}"
+ROS_LOG_DIR="$(mktemp -d -t imap-roslog.XXXXXX)"
+export ROS_LOG_DIR
+trap 'rm -rf "$ROS_LOG_DIR"' EXIT
+cd "$root"
+echo "test: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ROS_LOG_DIR=$ROS_LOG_DIR"
+python -m pytest "$@"
