@@ -17,6 +17,7 @@ from types import SimpleNamespace
 import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 
@@ -84,9 +85,11 @@ class RunningActivity(Context):
 class Module:
     """A running component instance: node `/<instance>` with its services, posters and tasks."""
 
-    def __init__(self, component: Component, instance: str | None = None, node: Node | None = None):
+    def __init__(self, component: Component, instance: str | None = None,
+                 parameters: dict | None = None):
         self.component = component
-        self.node = node or Node(instance or component.name)
+        overrides = [Parameter(k, value=v) for k, v in (parameters or {}).items()]
+        self.node = Node(instance or component.name, parameter_overrides=overrides)
         self.name = self.node.get_name()
         self.params = SimpleNamespace(**{
             key: self.node.declare_parameter(key, value).value

@@ -4,6 +4,7 @@ There is no rosidl_runtime_py in the wheels; this is the small part of it the CL
 """
 from __future__ import annotations
 
+import array
 import importlib
 
 import numpy as np
@@ -38,7 +39,7 @@ def to_dict(msg) -> dict:
 def _to_plain(value):
     if _is_message(value):
         return to_dict(value)
-    if isinstance(value, np.ndarray):
+    if isinstance(value, (np.ndarray, array.array)):
         return value.tolist()
     if isinstance(value, (list, tuple)):
         return [_to_plain(v) for v in value]
@@ -117,9 +118,19 @@ def non_finite_fields(msg, prefix: str = "") -> list[str]:
 
 
 def to_yaml(msg) -> str:
+    """Block-style YAML as `ros2 topic echo` prints it, lists of numbers on one line."""
     import yaml
 
-    return yaml.safe_dump(to_dict(msg), sort_keys=False, default_flow_style=None, width=100)
+    class Dumper(yaml.SafeDumper):
+        pass
+
+    def represent_list(dumper, data):
+        flow = all(not isinstance(v, (dict, list)) for v in data)
+        return dumper.represent_sequence("tag:yaml.org,2002:seq", data, flow_style=flow)
+
+    Dumper.add_representer(list, represent_list)
+    return yaml.dump(to_dict(msg), Dumper=Dumper, sort_keys=False, default_flow_style=False,
+                     width=100)
 
 
 def from_yaml(cls, text: str):

@@ -1,0 +1,59 @@
+"""The `imap` command: `ros2`-like verbs for this graph (there is no ros2 CLI in the wheels)."""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="imap", description=__doc__)
+    sub = p.add_subparsers(dest="verb", required=True)
+
+    c = sub.add_parser("call", help="call a request: imap call /gp/plan_grasp '{object_id: mug}'")
+    c.add_argument("service")
+    c.add_argument("type", nargs="?", help="pkg/srv/Type (optional: found in the graph)")
+    c.add_argument("values", nargs="?", default="", help="the request as YAML")
+    c.add_argument("--timeout", type=float, default=None, help="s to wait for the reply")
+    c.add_argument("--discovery", type=float, default=10.0, help="s to wait for the service")
+
+    e = sub.add_parser("echo", help="print a poster's last value: imap echo /qarm/state")
+    e.add_argument("topic")
+    e.add_argument("--follow", "-f", action="store_true", help="keep printing every value")
+    e.add_argument("--count", "-n", type=int, default=None, help="print this many values")
+    e.add_argument("--timeout", type=float, default=10.0)
+    e.add_argument("--discovery", type=float, default=10.0)
+
+    ls = sub.add_parser("list", help="modules, their requests and posters")
+    ls.add_argument("--wait", type=float, default=1.0, help="s to let discovery settle")
+
+    u = sub.add_parser("up", help="start a graph of modules (Ctrl-C stops them all)")
+    u.add_argument("graph", nargs="?", help="graph file (default graphs/imap.yaml)")
+    u.add_argument("--single-process", action="store_true", help="spin all in one executor")
+    u.add_argument("--timeout", type=float, default=60.0, help="s to wait for modules to answer")
+
+    w = sub.add_parser("wait", help="wait until modules answer: imap wait gp qarm")
+    w.add_argument("modules", nargs="+")
+    w.add_argument("--timeout", type=float, default=30.0)
+    return p
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    if args.verb == "call":
+        from .call import run
+    elif args.verb == "echo":
+        from .echo import run
+    elif args.verb == "list":
+        from .listing import run
+    elif args.verb == "up":
+        from .up import run
+    else:
+        from .up import run_wait as run
+    try:
+        return run(args)
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,164 @@
+"""`imap up [GRAPH]`: start the graph's modules (separate processes, or one executor), wait until
+each answers, and shut them all down cleanly on Ctrl-C (the project's stand-in for ros2 launch).
+
+A graph file (YAML) maps instance names to modules:
+
+    modules:
+      demo: {package: genom, executable: genom_demo, component: "genom.demo:component",
+             parameters: {}}
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import rclpy
+import yaml
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from imap_interfaces.msg import GenomState
+from imap_interfaces.srv import Kill
+
+from .graph import POLL, cli_node
+
+DEFAULT_GRAPH = os.path.join(os.environ.get("IMAP_ROOT", "."), "graphs", "imap.yaml")
+
+
+def load_graph(path: str) -> dict[str, dict]:
+    with open(path) as f:
+        graph = yaml.safe_load(f) or {}
+    mods = graph.get("modules") or {}
+    if not isinstance(mods, dict) or not mods:
+        raise ValueError(f"{path}: no modules")
+    for name, spec in mods.items():
+        missing = {"package", "executable", "component"} - set(spec or {})
+        if missing:
+            raise ValueError(f"{path}: module {name} lacks {sorted(missing)}")
+    return mods
+
+
+def ros_args(name: str, spec: dict) -> list[str]:
+    args = ["--ros-args", "-r", f"__node:={name}"]
+    for key, value in (spec.get("parameters") or {}).items():
+        args += ["-p", f"{key}:={yaml.safe_dump(value, default_flow_style=True).strip()}"]
+    return args
+
+
+def executable(spec: dict) -> str:
+    """Where `ros2 run <package> <executable>` would find the console script."""
+    from ament_index_python.packages import get_package_prefix
+
+    return os.path.join(get_package_prefix(spec["package"]), "lib", spec["package"], spec["executable"])
+
+
+def wait_ready(names, timeout: float, alive=lambda: True) -> list[str]:
+    """Wait until every module's services answer and its genom_state poster arrives.
+
+    Returns the names that were not ready in time."""
+    node = cli_node("up")
+    qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    seen = set()
+    clients = {n: node.create_client(Kill, f"/{n}/kill") for n in names}
+    for n in names:
+        node.create_subscription(GenomState, f"/{n}/genom_state", lambda m, n=n: seen.add(n), qos)
+    deadline = time.monotonic() + timeout
+    try:
+        while time.monotonic() < deadline and alive():
+            pending = [n for n in names if n not in seen or not clients[n].service_is_ready()]
+            if not pending:
+                return []
+            rclpy.spin_once(node, timeout_sec=POLL)
+        return [n for n in names if n not in seen or not clients[n].service_is_ready()]
+    finally:
+        node.destroy_node()
+
+
+def stop_processes(procs: dict[str, subprocess.Popen], grace: float = 5.0) -> None:
+    for p in procs.values():
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + grace
+    for p in procs.values():
+        try:
+            p.wait(timeout=max(0.1, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def run_processes(mods: dict, timeout: float) -> int:
+    procs: dict[str, subprocess.Popen] = {}
+    stopping = {"now": False}
+
+    def on_signal(signum, frame):
+        stopping["now"] = True
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    try:
+        for name, spec in mods.items():
+            cmd = [executable(spec)] + ros_args(name, spec)
+            procs[name] = subprocess.Popen(cmd)
+        late = wait_ready(list(mods), timeout,
+                          alive=lambda: not stopping["now"] and all(p.poll() is None for p in procs.values()))
+        dead = [n for n, p in procs.items() if p.poll() is not None]
+        if dead or late:
+            if not stopping["now"]:
+                print(f"imap up: not ready: {', '.join(dead + late)}", file=sys.stderr)
+            return 0 if stopping["now"] else 1
+        print(f"imap up: ready: {', '.join(f'/{n} (pid {p.pid})' for n, p in procs.items())}",
+              flush=True)
+        while not stopping["now"]:
+            ended = {n: p.returncode for n, p in procs.items() if p.poll() is not None}
+            if len(ended) == len(procs):
+                return 0  # every module was killed through its kill request
+            failed = {n: rc for n, rc in ended.items() if rc != 0}
+            if failed:
+                print(f"imap up: module(s) died: {failed}; stopping the graph", file=sys.stderr)
+                return 1
+            time.sleep(0.1)
+        return 0
+    finally:
+        stop_processes(procs)
+        if rclpy.ok():
+            rclpy.try_shutdown()
+
+
+def run_single_process(mods: dict) -> int:
+    from genom.module import Module, spin
+
+    if not rclpy.ok():
+        rclpy.init()
+    modules = []
+    for name, spec in mods.items():
+        mod_name, attr = spec["component"].split(":")
+        component = getattr(importlib.import_module(mod_name), attr)
+        modules.append(Module(component, instance=name, parameters=spec.get("parameters") or {}))
+    print(f"imap up: ready (single process): {', '.join('/' + n for n in mods)}", flush=True)
+    spin(modules)
+    rclpy.try_shutdown()
+    return 0
+
+
+def run(args) -> int:
+    try:
+        mods = load_graph(args.graph or DEFAULT_GRAPH)
+    except (OSError, ValueError) as e:
+        print(f"imap up: {e}", file=sys.stderr)
+        return 2
+    if args.single_process:
+        return run_single_process(mods)
+    return run_processes(mods, args.timeout)
+
+
+def run_wait(args) -> int:
+    late = wait_ready([n.strip("/") for n in args.modules], args.timeout)
+    if late:
+        print(f"imap wait: not ready after {args.timeout:g} s: {', '.join(late)}", file=sys.stderr)
+        return 1
+    return 0
