@@ -2,7 +2,7 @@
 # make demo: for now, the kit's demo module started with `imap up`, called and echoed by the CLI.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-source "$root/env.sh"
+set +u; source "$root/env.sh"; set -u  # colcon scripts use unset variables
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 1 ))}"
 imap up "$root/graphs/demo.yaml" & up=$!
 trap 'kill -INT $up 2>/dev/null; wait $up 2>/dev/null || true' EXIT

@@ -2,7 +2,7 @@
 # make test: every test, on this machine only: a fresh ROS_DOMAIN_ID and a temporary ROS_LOG_DIR.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-source "$root/env.sh"
+set +u; source "$root/env.sh"; set -u  # colcon scripts use unset variables
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_DOMAIN_ID="${IMAP_TEST_DOMAIN_ID:-$(( (RANDOM % 100) + 1 ))}"
 ROS_LOG_DIR="$(mktemp -d -t imap-roslog.XXXXXX)"

@@ -7,6 +7,8 @@
       function get_value(out value);                          -- control
       activity wait(in duration) { task: main; codels start, main, stop (takes 0.2 s); throws too_long };
       activity hold(in duration) { task: main; interrupts: wait, hold };
+      task slow { period: 50 ms };
+      activity count(in duration) { task: slow; interrupts: count };  -- runs beside wait
 """
 from types import SimpleNamespace
 
@@ -70,7 +72,7 @@ component = Component(
     name="demo",
     init=init,
     posters=[Poster("value", Float64)],
-    tasks=[Task("main", period=0.01)],
+    tasks=[Task("main", period=0.01), Task("slow", period=0.05)],
     services=[
         Control("set_value", SetValue, set_value, validate=check_value),
         Control("get_value", GetValue, get_value),
@@ -78,6 +80,8 @@ component = Component(
                  codels={"start": wait_start, "main": wait_main, "stop": wait_stop}),
         Activity("hold", Wait, task="main", interrupts=["wait", "hold"], validate=check_duration,
                  codels={"start": wait_start, "main": wait_main, "stop": wait_stop}),
+        Activity("count", Wait, task="slow", interrupts=["count"], validate=check_duration,
+                 codels={"start": wait_start, "main": wait_main}),
     ],
 )
 

@@ -11,13 +11,24 @@ from imap_interfaces.msg import GenomState
 from .graph import cli_node, modules, spin_until
 
 
+def settled_modules(node, wait: float, quiet: float = 0.5) -> dict:
+    """Modules in the graph once discovery settles: unchanged for `quiet` s, or after `wait` s."""
+    t_end = time.monotonic() + wait
+    found, since = {}, time.monotonic()
+    while time.monotonic() < t_end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+        now = modules(node)
+        if now != found:
+            found, since = now, time.monotonic()
+        elif found and time.monotonic() - since > quiet:
+            break
+    return found
+
+
 def run(args) -> int:
     node = cli_node("list")
     try:
-        t_end = time.monotonic() + args.wait
-        while time.monotonic() < t_end:  # let discovery settle
-            rclpy.spin_once(node, timeout_sec=0.05)
-        found = modules(node)
+        found = settled_modules(node, args.wait)
         states = {}
         qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)

@@ -24,7 +24,7 @@ def parser() -> argparse.ArgumentParser:
     e.add_argument("--discovery", type=float, default=10.0)
 
     ls = sub.add_parser("list", help="modules, their requests and posters")
-    ls.add_argument("--wait", type=float, default=1.0, help="s to let discovery settle")
+    ls.add_argument("--wait", type=float, default=3.0, help="s at most to let discovery settle")
 
     u = sub.add_parser("up", help="start a graph of modules (Ctrl-C stops them all)")
     u.add_argument("graph", nargs="?", help="graph file (default graphs/imap.yaml)")

@@ -1,0 +1,127 @@
+"""Test helpers: start graphs as processes, call services and read posters from a client node."""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import threading
+import time
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+LATCHED = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                     history=HistoryPolicy.KEEP_LAST, depth=1)
+
+
+class Graph:
+    """`imap up GRAPH` in its own process group; ready when it prints 'ready'."""
+
+    def __init__(self, graph_file: str, *extra: str, timeout: float = 60.0):
+        self.cmd = ["imap", "up", graph_file, *extra]
+        self.timeout = timeout
+        self.proc: subprocess.Popen | None = None
+        self.lines: list[str] = []
+
+    def __enter__(self):
+        self.proc = subprocess.Popen(self.cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                     text=True, start_new_session=True)
+        ready = threading.Event()
+
+        def read():
+            for line in self.proc.stdout:
+                self.lines.append(line)
+                if "ready" in line:
+                    ready.set()
+        threading.Thread(target=read, daemon=True).start()
+        deadline = time.monotonic() + self.timeout
+        while not ready.wait(0.05):
+            if self.proc.poll() is not None or time.monotonic() > deadline:
+                self.stop()
+                raise RuntimeError("graph did not come up:\n" + "".join(self.lines))
+        return self
+
+    def stop(self, grace: float = 10.0) -> int:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=grace)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+        return self.proc.returncode
+
+    def __exit__(self, *exc):
+        self.stop()
+        try:  # nothing the graph started may outlive it
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+class ClientNode:
+    """A node spun in a background thread; blocking helpers with timeouts for tests."""
+
+    def __init__(self, name: str = "imap_test_client"):
+        if not rclpy.ok():
+            rclpy.init()
+        self.node = Node(f"{name}_{os.getpid()}")
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self._stop = False
+        self._thread = threading.Thread(target=self._spin, daemon=True)
+        self._thread.start()
+        self._clients = {}
+
+    def _spin(self):
+        while not self._stop:
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def close(self):
+        self._stop = True
+        self._thread.join(timeout=2)
+        self.node.destroy_node()
+        rclpy.try_shutdown()
+
+    def client(self, srv, name: str, timeout: float = 10.0):
+        key = (srv, name)
+        if key not in self._clients:
+            self._clients[key] = self.node.create_client(srv, name)
+        cli = self._clients[key]
+        deadline = time.monotonic() + timeout
+        while not cli.service_is_ready():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"service {name} not available after {timeout} s")
+            time.sleep(0.01)
+        return cli
+
+    def call_async(self, srv, name: str, **fields):
+        return self.client(srv, name).call_async(srv.Request(**fields))
+
+    def call(self, srv, name: str, timeout: float = 30.0, **fields):
+        return self.wait(self.call_async(srv, name, **fields), timeout)
+
+    @staticmethod
+    def wait(future, timeout: float = 30.0):
+        deadline = time.monotonic() + timeout
+        while not future.done():
+            if time.monotonic() > deadline:
+                raise TimeoutError("no reply")
+            time.sleep(0.002)
+        return future.result()
+
+    def latest(self, msg_type, topic: str, timeout: float = 10.0, where=lambda m: True):
+        """The first message on a latched topic that satisfies `where` (a new subscription)."""
+        got = []
+        sub = self.node.create_subscription(msg_type, topic, lambda m: where(m) and got.append(m), LATCHED)
+        try:
+            deadline = time.monotonic() + timeout
+            while not got:
+                if time.monotonic() > deadline:
+                    raise TimeoutError(f"nothing on {topic} in {timeout} s")
+                time.sleep(0.005)
+            return got[0]
+        finally:
+            self.node.destroy_subscription(sub)

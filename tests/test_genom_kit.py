@@ -1,0 +1,171 @@
+"""The GenoM kit across real processes: the demo module runs under `imap up`, the test is a client."""
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+from std_msgs.msg import Float64
+
+from helpers import ClientNode, Graph
+from imap_interfaces.msg import GenomState
+from imap_interfaces.srv import AbortActivity, GetValue, Kill, SetValue, Wait
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DEMO = os.path.join(ROOT, "graphs", "demo.yaml")
+
+
+def running(client, request, timeout=5.0):
+    """The id of the running activity of `request`, read from the genom_state poster."""
+    state = client.latest(GenomState, "/demo/genom_state", timeout,
+                          where=lambda m: any(a.request == request and a.status == "running"
+                                              for a in m.activities))
+    return next(a.id for a in state.activities if a.request == request)
+
+
+def test_late_subscriber_receives_the_poster(demo_graph, client):
+    assert client.call(SetValue, "/demo/set_value", value=7.5).success
+    # a subscriber created after the write, in this process and in another one (imap echo)
+    assert client.latest(Float64, "/demo/value", where=lambda m: m.data == 7.5).data == 7.5
+    out = subprocess.run(["imap", "echo", "/demo/value"], capture_output=True, text=True, timeout=30)
+    assert out.returncode == 0, out.stderr
+    assert "data: 7.5" in out.stdout
+
+
+def test_control_request_answers_while_an_activity_runs(demo_graph, client):
+    client.call(GetValue, "/demo/get_value")  # first call matches endpoints (~70 ms)
+    t0 = time.monotonic()
+    wait = client.call_async(Wait, "/demo/wait", duration=1.0)
+    time.sleep(0.2)
+    durations = []
+    for _ in range(5):
+        t = time.monotonic()
+        assert client.call(GetValue, "/demo/get_value").success
+        durations.append(time.monotonic() - t)
+    assert not wait.done(), "the execution request replied before its activity ended"
+    assert sorted(durations)[2] < 0.05, durations
+    reply = client.wait(wait, 10)
+    assert reply.success and reply.elapsed >= 1.0
+    assert time.monotonic() - t0 >= 1.0
+
+
+def test_abort_activity_interrupts_the_request(demo_graph, client):
+    wait = client.call_async(Wait, "/demo/wait", duration=30.0)
+    aid = running(client, "wait")
+    abort = client.call(AbortActivity, "/demo/abort_activity", id=aid)
+    assert abort.success, abort.detail
+    reply = client.wait(wait, 5)
+    assert not reply.success and reply.exception == "genom::interrupted"
+    assert reply.elapsed < 5.0
+    unknown = client.call(AbortActivity, "/demo/abort_activity", id=9999)
+    assert not unknown.success and unknown.exception == "genom::unknown_activity"
+
+
+def test_an_activity_stops_the_one_it_interrupts_first(demo_graph, client):
+    wait = client.call_async(Wait, "/demo/wait", duration=30.0)
+    running(client, "wait")
+    t0 = time.monotonic()
+    hold = client.call_async(Wait, "/demo/hold", duration=0.0)
+    reply = client.wait(wait, 5)
+    t_wait = time.monotonic() - t0
+    assert reply.exception == "genom::interrupted"
+    held = client.wait(hold, 5)
+    t_hold = time.monotonic() - t0
+    assert held.success
+    # wait's stop codel takes 0.2 s: hold (0 s long) can only end after it
+    assert t_hold >= 0.19 and t_hold >= t_wait - 0.01
+
+
+def test_busy_request_is_refused(demo_graph, client):
+    first = client.call_async(Wait, "/demo/wait", duration=0.8)
+    running(client, "wait")
+    second = client.call(Wait, "/demo/wait", duration=0.1)
+    assert not second.success and second.exception == "genom::busy"
+    assert client.wait(first, 5).success
+
+
+def test_bad_input_is_refused_and_the_module_keeps_serving(demo_graph, client):
+    assert client.call(SetValue, "/demo/set_value", value=3.0).success
+    for value in (float("nan"), float("inf"), 1000.0):
+        reply = client.call(SetValue, "/demo/set_value", value=value)
+        assert not reply.success and reply.exception == "genom::bad_input", reply
+        assert reply.detail
+    assert client.call(GetValue, "/demo/get_value").value == 3.0  # nothing changed
+    for duration in (-1.0, float("nan")):
+        reply = client.call(Wait, "/demo/wait", duration=duration)
+        assert reply.exception == "genom::bad_input"
+    too_long = client.call(Wait, "/demo/wait", duration=1e6)  # thrown by the start codel
+    assert not too_long.success and too_long.exception == "demo::too_long"
+    assert client.call(Wait, "/demo/wait", duration=0.05).success
+
+
+def test_genom_state_lists_activities_and_tasks(demo_graph, client):
+    wait = client.call_async(Wait, "/demo/wait", duration=0.5)
+    state = client.latest(GenomState, "/demo/genom_state",
+                          where=lambda m: any(a.request == "wait" for a in m.activities))
+    act = next(a for a in state.activities if a.request == "wait")
+    assert act.state in ("start", "main") and act.status == "running"
+    tasks = {t.name: t for t in state.tasks}
+    assert tasks["main"].period == pytest.approx(0.01) and tasks["slow"].period == pytest.approx(0.05)
+    assert set(state.execution_requests) == {"wait", "hold", "count"}
+    assert {"set_value", "get_value", "abort_activity", "kill"} <= set(state.control_requests)
+    assert client.wait(wait, 5).success
+    idle = client.latest(GenomState, "/demo/genom_state", where=lambda m: not m.activities)
+    assert not idle.activities
+
+
+def test_kill_stops_every_activity_and_ends_the_module(client):
+    with Graph(DEMO) as graph:
+        wait = client.call_async(Wait, "/demo/wait", duration=30.0)
+        count = client.call_async(Wait, "/demo/count", duration=30.0)
+        running(client, "wait")
+        running(client, "count")
+        kill = client.call(Kill, "/demo/kill")
+        assert kill.success and len(kill.stopped) == 2
+        for future in (wait, count):
+            assert client.wait(future, 5).exception == "genom::interrupted"
+        graph.proc.wait(timeout=10)  # the module exits, so imap up ends too
+        assert graph.proc.returncode == 0
+
+
+def test_imap_call_prints_the_reply_and_fails_on_exceptions(demo_graph):
+    ok = subprocess.run(["imap", "call", "/demo/set_value", "{value: 12.5}"],
+                        capture_output=True, text=True, timeout=30)
+    assert ok.returncode == 0, ok.stderr
+    assert "success: true" in ok.stdout and "value: 12.5" in ok.stdout
+    bad = subprocess.run(["imap", "call", "/demo/set_value", "imap_interfaces/srv/SetValue",
+                          "{value: 500}"], capture_output=True, text=True, timeout=30)
+    assert bad.returncode == 1 and "genom::bad_input" in bad.stderr
+    typo = subprocess.run(["imap", "call", "/demo/set_value", "{valu: 1}"],
+                          capture_output=True, text=True, timeout=30)
+    assert typo.returncode == 2 and "no field 'valu'" in typo.stderr
+    missing = subprocess.run(["imap", "call", "/demo/nothing", "{}", "--discovery", "0.5"],
+                             capture_output=True, text=True, timeout=30)
+    assert missing.returncode == 2 and "not found" in missing.stderr
+
+
+def test_imap_list_shows_requests_and_posters(demo_graph):
+    out = subprocess.run(["imap", "list", "--wait", "10"], capture_output=True, text=True, timeout=30)
+    assert out.returncode == 0
+    assert "/demo/wait  [imap_interfaces/srv/Wait]  (execution)" in out.stdout
+    assert "/demo/set_value  [imap_interfaces/srv/SetValue]  (control)" in out.stdout
+    assert "/demo/value  [std_msgs/msg/Float64]" in out.stdout
+
+
+def test_single_process_graph_serves_and_stops_on_ctrl_c(client):
+    with Graph(DEMO, "--single-process") as graph:
+        assert client.call(SetValue, "/demo/set_value", value=1.0).success
+        assert graph.stop() == 0
+
+
+def test_each_module_runs_alone_from_its_console_script(client):
+    from ament_index_python.packages import get_package_prefix
+
+    exe = os.path.join(get_package_prefix("genom"), "lib", "genom", "genom_demo")
+    proc = subprocess.Popen([exe, "--ros-args", "-r", "__node:=demo_alone"], start_new_session=True)
+    try:
+        reply = client.call(Wait, "/demo_alone/wait", duration=0.01)
+        assert reply.success
+    finally:
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=10) == 0
