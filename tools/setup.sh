@@ -42,6 +42,7 @@ fi
 export AMENT_PREFIX_PATH="$venv" CMAKE_PREFIX_PATH="$venv"
 export PATH="$venv/bin:$PATH"
 unset _ROS_WHEELS_BOOTSTRAP_COMPLETE
+mkdir -p "$root/ros_ws/log"
 cd "$root/ros_ws"
 colcon --log-base log build --symlink-install \
   --base-paths "$root/interfaces" "$root/src" \
