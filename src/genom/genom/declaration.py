@@ -61,11 +61,13 @@ class Task:
 
     period 0 means aperiodic: the task runs only while it has activities, as fast as they go.
     `permanent(m)`, if given, runs every cycle (e.g. a servo loop writing a state poster).
+    `period_parameter` names a module parameter (in seconds) that overrides `period`.
     """
 
     name: str
     period: float = 0.0
     permanent: Callable | None = None
+    period_parameter: str | None = None
 
 
 @dataclass(frozen=True)

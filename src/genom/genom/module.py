@@ -206,6 +206,8 @@ class Module:
     def step(self, act: RunningActivity) -> None:
         """Run an activity's codels until it pauses or ends (called by its task thread)."""
         if act.status == "waiting":
+            if act.stop_requested:  # interrupted before it began: nothing of it to stop
+                return self._end(act, "genom::interrupted", "interrupted before it started")
             if not all(v.ended.is_set() for v in act.waits_for):
                 return
             act.status = "running"
@@ -373,13 +375,19 @@ class TaskThread(threading.Thread):
         if self.is_alive() and threading.current_thread() is not self:
             self.join(timeout=2.0)
 
+    @property
+    def period(self) -> float:
+        if self.decl.period_parameter:
+            return float(getattr(self.module.params, self.decl.period_parameter))
+        return float(self.decl.period)
+
     def info(self) -> TaskInfo:
-        return TaskInfo(name=self.decl.name, period=float(self.decl.period), cycles=self.cycles,
+        return TaskInfo(name=self.decl.name, period=self.period, cycles=self.cycles,
                         overruns=self.overruns, last_duration=self.last_duration,
                         max_duration=self.max_duration)
 
     def run(self):
-        period = self.decl.period
+        period = self.period
         permanent = self.decl.permanent
         ctx = Context(self.module)
         next_cycle = time.monotonic()

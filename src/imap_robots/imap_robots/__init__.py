@@ -1,0 +1,4 @@
+"""Robot models for IMAP: Jido (PA10-6C on a Neobotix-class base) with its gripper or a Barrett BH8."""
+from .robot import Robot, RobotData, load
+
+__all__ = ["Robot", "RobotData", "load"]

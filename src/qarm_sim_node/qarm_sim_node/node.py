@@ -1,0 +1,290 @@
+"""qarm: the simulated robot (PA10-6C arm, Neobotix-class base, fingers), as a GenoM module.
+
+    component qarm
+      port out sensor_msgs::JointState state;          -- every servo period, simulated clock
+      task servo { period: parameter period (default 10 ms) };  -- integrates the motion
+      activity goto(in target, in speed_scale) { interrupts goto, track, stop; throws
+               unknown_joint, joint_limit, bad_input };
+      activity track(in trajectory) { interrupts goto, track, stop; throws unknown_joint,
+               joint_limit, speed_limit, not_time_ordered, nonholonomic, start_mismatch };
+      activity stop { interrupts goto, track, stop };  -- decelerate within limits
+      activity move_fingers(in target) { interrupts move_fingers };  -- beside arm motions
+
+Every activity's stop codel decelerates the joints it drives within their acceleration limits,
+so a new motion, `stop` or `abort_activity` halts the robot smoothly. The `time_scale` parameter
+runs the simulated clock faster than the wall clock; all stamps are simulated time.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from sensor_msgs.msg import JointState
+
+from genom import ETHER, Activity, BadInput, Component, GenomError, Pause, Poster, Task
+from imap_interfaces.srv import Goto, Stop, Track
+from imap_robots import joint_state, load
+from imap_robots import params as P
+from imap_robots.joint_state import UnknownJoint
+
+from . import motion as M
+
+SPEED_TOL = 1e-3  # relative tolerance on speed limits for tracked trajectories
+START_TOL = 1e-2  # rad (or m): a trajectory's first point at t = 0 must be where the robot is
+
+
+class Running:
+    """A motion being followed: started at simulated time t0."""
+
+    def __init__(self, motion: M.Motion, t0: float):
+        self.motion, self.t0 = motion, t0
+
+    def done(self, t: float) -> bool:
+        return t - self.t0 >= self.motion.duration
+
+
+def limits(robot):
+    """Speed and acceleration limits in configuration order."""
+    vmax = np.array(robot.speed, dtype=float)
+    amax = vmax * 2.0
+    amax[robot.arm_idx] = P.ARM_ACCEL
+    vmax[robot.base_idx] = (P.BASE_SPEED[0], P.BASE_SPEED[0], P.BASE_SPEED[1])
+    amax[robot.base_idx] = (P.BASE_ACCEL[0], P.BASE_ACCEL[0], P.BASE_ACCEL[1])
+    return vmax, amax
+
+
+def init(m):
+    robot = load(m.params.end_effector)
+    q = robot.neutral()
+    q[robot.base_idx] = m.params.base_pose
+    if len(m.params.initial_arm) == 6:
+        q[robot.arm_idx] = m.params.initial_arm
+    vmax, amax = limits(robot)
+    ids = type("QarmIds", (), {})()
+    ids.robot, ids.q, ids.qd = robot, q, np.zeros_like(q)
+    ids.vmax, ids.amax = vmax, amax
+    ids.period = float(m.params.period)
+    ids.scale = float(m.params.time_scale)
+    ids.t = time.time()  # the simulated clock starts at the wall clock, then runs `scale` faster
+    ids.slots = {"motion": None, "fingers": None}
+    return ids
+
+
+def servo(c):
+    """Permanent codel of the servo task: advance the clock, follow the motions, write the state."""
+    ids = c.ids
+    ids.t += ids.period * ids.scale
+    for run in ids.slots.values():
+        if run is None:
+            continue
+        q, qd = run.motion.sample(ids.t - run.t0)
+        j = run.motion.joints if run.motion.joints is not None else slice(None)
+        ids.q[j], ids.qd[j] = q[j], qd[j]
+    c.write("state", joint_state.to_msg(ids.robot, ids.q, ids.qd, ids.t))
+
+
+# validation (control task) ---------------------------------------------------------------------
+def _target(c, names, positions):
+    robot = c.ids.robot
+    try:
+        idx = joint_state.indices(robot, list(names))
+    except UnknownJoint as e:
+        raise GenomError("qarm::unknown_joint", str(e)) from None
+    pos = np.asarray(positions, dtype=float)
+    if len(pos) != len(idx):
+        raise BadInput(f"{len(idx)} joint names but {len(pos)} positions")
+    lo, hi = robot.lower[idx], robot.upper[idx]
+    out = (pos < lo - 1e-9) | (pos > hi + 1e-9)
+    if out.any():
+        bad = [f"{robot.names[i]}={p:.4g} not in [{robot.lower[i]:.4g}, {robot.upper[i]:.4g}]"
+               for i, p in zip(idx[out], pos[out])]
+        raise GenomError("qarm::joint_limit", "; ".join(bad))
+    return idx, pos
+
+
+def check_goto(c):
+    if not 0.0 <= c.req.speed_scale <= 1.0:
+        raise BadInput(f"speed_scale {c.req.speed_scale} not in [0, 1]")
+    if not c.req.target.name:
+        raise BadInput("empty target")
+    _target(c, c.req.target.name, c.req.target.position)
+
+
+def check_fingers(c):
+    check_goto(c)
+    arm = set(c.req.target.name) - set(c.ids.robot.finger_names)
+    if arm:
+        raise GenomError("qarm::unknown_joint", f"move_fingers moves fingers only, not {sorted(arm)}")
+
+
+def check_track(c):
+    traj = c.req.trajectory
+    if not traj.points:
+        raise BadInput("empty trajectory")
+    idx, _ = _target(c, traj.joint_names, traj.points[0].positions)
+    times = np.array([p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in traj.points])
+    if times[0] < 0 or np.any(np.diff(times) <= 0):
+        raise GenomError("qarm::not_time_ordered", f"times must increase strictly from >= 0: {times[:8]}")
+    pos = np.array([_target(c, traj.joint_names, p.positions)[1] for p in traj.points])
+    q_now = c.ids.q[idx]
+    ids = c.ids
+    if times[0] == 0:
+        gap = np.abs(pos[0] - q_now)
+        if gap.max() > START_TOL:
+            j = int(gap.argmax())
+            raise GenomError("qarm::start_mismatch",
+                             f"first point has {traj.joint_names[j]}={pos[0, j]:.4g}, robot is at {q_now[j]:.4g}")
+    else:
+        times = np.concatenate([[0.0], times])
+        pos = np.vstack([q_now, pos])
+    speed = np.abs(np.diff(pos, axis=0)) / np.diff(times)[:, None]
+    given = np.array([p.velocities for p in traj.points if len(p.velocities)])
+    if len(given) and given.shape[1] != len(idx):
+        raise BadInput("velocities must have one value per joint name")
+    vmax = ids.vmax[idx] * (1 + SPEED_TOL) + 1e-9
+    for label, v in (("between points", speed), ("given", np.abs(given) if len(given) else None)):
+        if v is not None and np.any(v > vmax):
+            k, j = np.unravel_index(np.argmax(v / vmax), v.shape)
+            raise GenomError("qarm::speed_limit", f"{traj.joint_names[j]} at {v[k, j]:.4g} "
+                             f"> {ids.vmax[idx][j]:.4g} ({label}, segment {k})")
+    base = [list(idx).index(i) for i in ids.robot.base_idx if i in idx]
+    if len(base) == 3:  # differential drive: no sideways motion of the base
+        xy, th = pos[:, base[:2]], pos[:, base[2]]
+        step = np.diff(xy, axis=0)
+        mid = (th[1:] + th[:-1]) / 2
+        lateral = np.abs(-np.sin(mid) * step[:, 0] + np.cos(mid) * step[:, 1])
+        if np.any(lateral > 1e-3 + 0.05 * np.linalg.norm(step, axis=1)):
+            raise GenomError("qarm::nonholonomic", f"the base would slide sideways by up to "
+                             f"{lateral.max():.3g} m in one segment")
+
+
+# codels ----------------------------------------------------------------------------------------
+def _start(a, slot, motion):
+    a.ids.slots[slot] = Running(motion, a.ids.t)
+    a.local.slot, a.local.t0 = slot, a.ids.t
+    return "main"
+
+
+def _main(a):
+    ids = a.ids
+    run = ids.slots[a.local.slot]
+    if run is not None and not run.done(ids.t):
+        return Pause("main")
+    a.rep.final = joint_state.to_msg(ids.robot, ids.q, ids.qd, ids.t)
+    a.rep.duration = ids.t - a.local.t0
+    return ETHER
+
+
+def _stop(a):
+    """Decelerate the joints of the interrupted motion, then end (reply genom::interrupted)."""
+    ids = a.ids
+    slot = getattr(a.local, "slot", "motion")
+    run = ids.slots.get(slot)
+    if not getattr(a.local, "braking", False):
+        a.local.braking = True
+        if run is not None:
+            j = run.motion.joints
+            v0 = np.zeros_like(ids.qd)
+            v0[j] = ids.qd[j]
+            ids.slots[slot] = Running(M.deceleration(ids.q.copy(), v0, ids.amax, j), ids.t)
+    run = ids.slots.get(slot)
+    if run is not None and not run.done(ids.t):
+        return Pause("stop")
+    ids.slots[slot] = None
+    if hasattr(a.rep, "final"):
+        a.rep.final = joint_state.to_msg(ids.robot, ids.q, ids.qd, ids.t)
+    return ETHER
+
+
+def goto_motion(ids, names, positions, scale):
+    robot = ids.robot
+    idx = joint_state.indices(robot, list(names))
+    goal = ids.q.copy()
+    goal[idx] = positions
+    scale = scale or 1.0
+    parts, motions = [], []
+    joints = np.array([i for i in idx if i not in robot.base_idx], dtype=int)
+    if len(joints):
+        motions.append(M.trapezoid(ids.q, goal, joints, ids.vmax[joints] * scale, ids.amax[joints]))
+        parts.append(joints)
+    if any(i in robot.base_idx for i in idx):
+        b = robot.base_idx
+        motions.append(M.drive(ids.q, goal[b], b, P.BASE_SPEED[0] * scale, P.BASE_ACCEL[0],
+                               P.BASE_SPEED[1] * scale, P.BASE_ACCEL[1]))
+        parts.append(b)
+    return M.parallel(motions, parts, ids.q)
+
+
+def goto_start(a):
+    return _start(a, "motion", goto_motion(a.ids, a.req.target.name, a.req.target.position,
+                                           a.req.speed_scale))
+
+
+def fingers_start(a):
+    return _start(a, "fingers", goto_motion(a.ids, a.req.target.name, a.req.target.position,
+                                            a.req.speed_scale))
+
+
+def track_start(a):
+    ids = a.ids
+    traj = a.req.trajectory
+    idx = joint_state.indices(ids.robot, list(traj.joint_names))
+    times = np.array([p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in traj.points])
+    pos = np.array([p.positions for p in traj.points], dtype=float)
+    vel = np.array([p.velocities for p in traj.points], dtype=float) \
+        if all(len(p.velocities) == len(idx) for p in traj.points) else None
+    if times[0] > 0:
+        times = np.concatenate([[0.0], times])
+        pos = np.vstack([ids.q[idx], pos])
+        vel = None if vel is None else np.vstack([np.zeros(len(idx)), vel])
+    return _start(a, "motion", M.trajectory(ids.q, idx, times, pos, vel))
+
+
+def stop_start(a):
+    ids = a.ids
+    run = ids.slots["motion"]
+    a.local.slot, a.local.t0 = "motion", ids.t
+    if run is None or run.done(ids.t):
+        ids.slots["motion"] = None
+        return _main(a)
+    a.local.braking = False
+    return "brake"
+
+
+def stop_brake(a):
+    result = _stop(a)
+    if result == ETHER:
+        a.rep.duration = a.ids.t - a.local.t0
+    return result
+
+
+MOTIONS = ["goto", "track", "stop"]
+
+component = Component(
+    name="qarm",
+    parameters={"end_effector": "gripper3", "period": 0.01, "time_scale": 1.0,
+                "base_pose": [0.0, 0.0, 0.0], "initial_arm": [0.0]},
+    init=init,
+    posters=[Poster("state", JointState)],
+    tasks=[Task("servo", period=0.01, permanent=servo, period_parameter="period")],
+    services=[
+        Activity("goto", Goto, task="servo", interrupts=MOTIONS, validate=check_goto,
+                 throws=["unknown_joint", "joint_limit"],
+                 codels={"start": goto_start, "main": _main, "stop": _stop}),
+        Activity("track", Track, task="servo", interrupts=MOTIONS, validate=check_track,
+                 throws=["unknown_joint", "joint_limit", "speed_limit", "not_time_ordered",
+                         "nonholonomic", "start_mismatch"],
+                 codels={"start": track_start, "main": _main, "stop": _stop}),
+        Activity("stop", Stop, task="servo", interrupts=MOTIONS,
+                 codels={"start": stop_start, "brake": stop_brake, "stop": _stop}),
+        Activity("move_fingers", Goto, task="servo", interrupts=["move_fingers"],
+                 validate=check_fingers, throws=["unknown_joint", "joint_limit"],
+                 codels={"start": fingers_start, "main": _main, "stop": _stop}),
+    ],
+)
+
+
+def main(args=None):
+    from genom import main as run
+
+    run(component, args)
