@@ -1,8 +1,8 @@
 """genom: a GenoM-like module kit on rclpy (declaration in `declaration`, runtime in `module`)."""
-from .declaration import (ETHER, Activity, BadInput, Component, Control, GenomError, Input, Pause,
-                          Poster, Task)
+from .declaration import (ETHER, Activity, BadInput, Client, Component, Control, GenomError, Input,
+                          Pause, Poster, Task)
 
-__all__ = ["ETHER", "Activity", "BadInput", "Component", "Control", "GenomError", "Input", "Pause",
+__all__ = ["ETHER", "Activity", "BadInput", "Client", "Component", "Control", "GenomError", "Input", "Pause",
            "Poster", "Task", "main"]
 
 

@@ -48,11 +48,24 @@ class Poster:
 
 @dataclass(frozen=True)
 class Input:
-    """An input port: another module's poster (absolute topic) read by this one; last value kept."""
+    """An input port: another module's poster (absolute topic) read by this one; last value kept.
+
+    `{parameter}` in the topic is replaced by that module parameter (e.g. "/{qarm}/state")."""
 
     name: str
     topic: str
     type: type
+
+
+@dataclass(frozen=True)
+class Client:
+    """A request this module sends to another (GenoM: a client of that module's service).
+
+    `{parameter}` in the service name is replaced by that module parameter."""
+
+    name: str
+    type: type
+    service: str
 
 
 @dataclass(frozen=True)
@@ -110,6 +123,7 @@ class Component:
     services: Sequence[Control | Activity]
     posters: Sequence[Poster] = ()
     inputs: Sequence[Input] = ()
+    clients: Sequence[Client] = ()
     tasks: Sequence[Task] = ()
     parameters: Mapping[str, Any] = field(default_factory=dict)
     init: Callable | None = None

@@ -52,6 +52,10 @@ class Context:
     def read(self, name: str):
         return self.module.read(name)
 
+    def call(self, client: str, request):
+        """Send a request to another module; returns a future (poll `done()` from a codel)."""
+        return self.module.call(client, request)
+
     @property
     def params(self):
         return self.module.params
@@ -107,9 +111,13 @@ class Module:
         self._posters = {p.name: self.node.create_publisher(p.type, f"~/{p.name}", POSTER_QOS)
                          for p in component.posters}
         self._state_pub = self.node.create_publisher(GenomState, "~/genom_state", POSTER_QOS)
+        fmt = vars(self.params)
         for inp in component.inputs:
-            self.node.create_subscription(inp.type, inp.topic, self._input_cb(inp.name), POSTER_QOS,
-                                         callback_group=group)
+            self.node.create_subscription(inp.type, inp.topic.format(**fmt), self._input_cb(inp.name),
+                                          POSTER_QOS, callback_group=group)
+        self._clients = {c.name: self.node.create_client(c.type, c.service.format(**fmt),
+                                                         callback_group=group)
+                         for c in component.clients}
         if component.init:
             self.ids = component.init(Context(self)) or self.ids
 
@@ -134,6 +142,12 @@ class Module:
     def read(self, name: str):
         """Last value received on input port `name` (None before the first)."""
         return self._inputs.get(name)
+
+    def call(self, client: str, request):
+        cli = self._clients[client]
+        if not cli.service_is_ready():
+            raise GenomError("genom::no_server", f"{cli.srv_name} does not answer")
+        return cli.call_async(request)
 
     def _input_cb(self, name):
         def cb(msg):

@@ -40,6 +40,12 @@ class Robot:
         self.lower = np.array(self.model.lowerPositionLimit)
         self.upper = np.array(self.model.upperPositionLimit)
         self.speed = np.array(self.model.velocityLimit)
+        # speed and acceleration limits the robot moves within (qarm) and plans with (xarm)
+        self.vmax = self.speed.copy()
+        self.vmax[self.base_idx] = (P.BASE_SPEED[0], P.BASE_SPEED[0], P.BASE_SPEED[1])
+        self.amax = 2.0 * self.vmax
+        self.amax[self.arm_idx] = P.ARM_ACCEL
+        self.amax[self.base_idx] = (P.BASE_ACCEL[0], P.BASE_ACCEL[0], P.BASE_ACCEL[1])
         self.tool_frame = self.model.getFrameId("tool")
         self.flange_frame = self.model.getFrameId("flange")
         self.arm_base_frame = self.model.getFrameId("arm_base")

@@ -15,6 +15,8 @@ from typing import Callable
 
 import numpy as np
 
+from imap_robots.base import turn_drive_turn
+
 
 @dataclass
 class Motion:
@@ -98,52 +100,37 @@ def parallel(motions: list[Motion], parts: list[np.ndarray], q0) -> Motion:
                   np.unique(np.concatenate(parts)))
 
 
-def wrap(angle):
-    return (np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi
-
-
 def drive(q0, goal_xyt, base_idx, v_lin, a_lin, v_ang, a_ang) -> Motion:
-    """Differential-drive base motion to (x, y, theta): turn to the line (driving forward or
-    backward, whichever turns less), straight, turn to the goal heading."""
-    q0 = np.asarray(q0, float)
-    ix, iy, it = base_idx
-    x0, y0, th0 = q0[ix], q0[iy], q0[it]
-    gx, gy, gth = goal_xyt
-    dx, dy = gx - x0, gy - y0
-    dist = float(np.hypot(dx, dy))
-    steps, q = [], q0.copy()
-
-    def turn_to(theta):
-        nonlocal q
+    """Differential-drive base motion to (x, y, theta) through the turn-drive-turn waypoints of
+    `imap_robots.base`: each leg a trapezoid, turning legs on theta, the straight one on x, y."""
+    q = np.asarray(q0, float).copy()
+    b = np.asarray(base_idx, dtype=int)
+    legs = []
+    poses = turn_drive_turn(q[b], goal_xyt)
+    for pose in poses[1:]:
         target = q.copy()
-        target[it] = q[it] + wrap(theta - q[it])
-        m = trapezoid(q, target, [it], [v_ang], [a_ang])
-        steps.append(m)
-        q = m.final
-
-    if dist > 1e-6:
-        heading = np.arctan2(dy, dx)
-        backward = abs(wrap(heading - th0)) > np.pi / 2
-        turn_to(heading + np.pi if backward else heading)
-        target = q.copy()
-        target[ix], target[iy] = gx, gy
-        lin = trapezoid(np.array([0.0]), np.array([dist]), [0], [v_lin], [a_lin])
-        start = q.copy()
-        unit = np.array([dx, dy]) / dist
-
-        def straight(t, lin=lin, start=start):
-            s, sd = lin.sample(t)
-            qq, qd = start.copy(), np.zeros_like(start)
-            qq[[ix, iy]] = start[[ix, iy]] + unit * s[0]
-            qd[[ix, iy]] = unit * sd[0]
-            return qq, qd
-
-        steps.append(Motion(lin.duration, straight, target, np.array([ix, iy])))
+        target[b] = pose
+        if abs(pose[2] - q[b[2]]) > 0:   # a turn
+            legs.append(trapezoid(q, target, b[2:], [v_ang], [a_ang]))
+        else:                            # straight: x and y together, at the linear limits
+            dist = float(np.hypot(*(pose[:2] - q[b[:2]])))
+            lin = trapezoid(np.zeros(1), np.array([dist]), [0], [v_lin], [a_lin])
+            legs.append(_straight(q, target, b[:2], lin))
         q = target
-    target = q.copy()  # the goal heading itself when it is less than a half turn away
-    target[it] = gth if abs(gth - q[it]) <= np.pi else q[it] + wrap(gth - q[it])
-    steps.append(trapezoid(q, target, [it], [v_ang], [a_ang]))
-    return sequence(steps)
+    return sequence(legs) if legs else trapezoid(q, q, b, [v_lin] * 3, [a_lin] * 3)
+
+
+def _straight(q0, q1, xy, lin: Motion) -> Motion:
+    unit = (q1[xy] - q0[xy]) / max(float(np.hypot(*(q1[xy] - q0[xy]))), 1e-12)
+
+    def sample(t):
+        s, sd = lin.sample(t)
+        q, qd = q0.copy(), np.zeros_like(q0)
+        q[xy] = q0[xy] + unit * s[0]
+        qd[xy] = unit * sd[0]
+        return q, qd
+
+    return Motion(lin.duration, sample, q1.copy(), np.asarray(xy))
 
 
 def trajectory(q0, idx, times, positions, velocities=None) -> Motion:

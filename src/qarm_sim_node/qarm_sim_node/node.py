@@ -17,6 +17,7 @@ runs the simulated clock faster than the wall clock; all stamps are simulated ti
 from __future__ import annotations
 
 import time
+from types import SimpleNamespace
 
 import numpy as np
 from sensor_msgs.msg import JointState
@@ -43,26 +44,15 @@ class Running:
         return t - self.t0 >= self.motion.duration
 
 
-def limits(robot):
-    """Speed and acceleration limits in configuration order."""
-    vmax = np.array(robot.speed, dtype=float)
-    amax = vmax * 2.0
-    amax[robot.arm_idx] = P.ARM_ACCEL
-    vmax[robot.base_idx] = (P.BASE_SPEED[0], P.BASE_SPEED[0], P.BASE_SPEED[1])
-    amax[robot.base_idx] = (P.BASE_ACCEL[0], P.BASE_ACCEL[0], P.BASE_ACCEL[1])
-    return vmax, amax
-
-
 def init(m):
     robot = load(m.params.end_effector)
     q = robot.neutral()
     q[robot.base_idx] = m.params.base_pose
     if len(m.params.initial_arm) == 6:
         q[robot.arm_idx] = m.params.initial_arm
-    vmax, amax = limits(robot)
-    ids = type("QarmIds", (), {})()
+    ids = SimpleNamespace()
     ids.robot, ids.q, ids.qd = robot, q, np.zeros_like(q)
-    ids.vmax, ids.amax = vmax, amax
+    ids.vmax, ids.amax = robot.vmax, robot.amax
     ids.period = float(m.params.period)
     ids.scale = float(m.params.time_scale)
     ids.t = time.time()  # the simulated clock starts at the wall clock, then runs `scale` faster

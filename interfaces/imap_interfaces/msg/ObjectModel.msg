@@ -1,0 +1,12 @@
+# One object of the world model (ObjMod): its triangle mesh in the object frame, its pose in the
+# world, and its inertial properties (thesis 3.2.2: mass centre, inertia tensor, principal axes).
+string id
+string source                        # mesh file or library id (e.g. ycb:025_mug)
+shape_msgs/Mesh mesh                 # in the object frame, metres
+geometry_msgs/Pose pose              # object frame in the world
+float64 mass                         # kg (density x volume)
+geometry_msgs/Point center_of_mass   # object frame
+float64[9] inertia                   # about the mass centre, row-major, object frame
+geometry_msgs/Vector3[3] principal_axes   # object frame, by increasing moment
+float64[3] principal_moments
+bool fixed                           # part of the scene (table, shelf): never grasped

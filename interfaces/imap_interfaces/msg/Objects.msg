@@ -1,0 +1,3 @@
+# Poster /objmod/objects: every object model of the world.
+std_msgs/Header header
+ObjectModel[] objects

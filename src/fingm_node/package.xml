@@ -1,0 +1,13 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>fingm_node</name>
+  <version>0.1.0</version>
+  <description>fingm: closes the fingers until contact with the object (thesis 3.6), opens them.</description>
+  <maintainer email="imap@example.org">IMAP developers</maintainer>
+  <license>Apache-2.0</license>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>genom</exec_depend>
+  <exec_depend>imap_interfaces</exec_depend>
+  <exec_depend>imap_robots</exec_depend>
+  <export><build_type>ament_python</build_type></export>
+</package>

@@ -1,0 +1,65 @@
+"""coal helpers: object meshes as BVH models, poses as coal transforms, and the robot's link
+geometries placed at a configuration (pinocchio geometry model)."""
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+
+def mesh_bvh(vertices, faces) -> coal.BVHModelOBBRSS:
+    """A triangle mesh (object frame) as a coal BVH model."""
+    v = np.ascontiguousarray(vertices, dtype=float)
+    f = np.ascontiguousarray(faces, dtype=np.int64)
+    model = coal.BVHModelOBBRSS()
+    model.beginModel(len(f), len(v))
+    model.addVertices(v)
+    model.addTriangles(f)
+    model.endModel()
+    return model
+
+
+def transform(pose: np.ndarray) -> coal.Transform3s:
+    pose = np.asarray(pose, dtype=float)
+    return coal.Transform3s(pose[:3, :3].copy(), pose[:3, 3].copy())
+
+
+def place_geometries(robot, q, data) -> None:
+    """Update data.geom.oMg, the world placement of every collision geometry, for configuration q."""
+    pin.forwardKinematics(robot.model, data.model, np.asarray(q, dtype=float))
+    pin.updateGeometryPlacements(robot.model, data.model, robot.geom, data.geom)
+
+
+def geometry_ids(robot, joint_names) -> list[int]:
+    """Collision geometries carried by the given joints."""
+    joints = {robot.model.getJointId(n) for n in joint_names}
+    return [i for i, g in enumerate(robot.geom.geometryObjects) if g.parentJoint in joints]
+
+
+def collides(robot, data, geom_ids, obj, obj_tf) -> bool:
+    req, res = coal.CollisionRequest(), coal.CollisionResult()
+    for i in geom_ids:
+        res.clear()
+        g = robot.geom.geometryObjects[i].geometry
+        if coal.collide(g, pin_to_coal(data.geom.oMg[i]), obj, obj_tf, req, res):
+            return True
+    return False
+
+
+def nearest(robot, data, geom_ids, obj, obj_tf):
+    """(distance, point on the robot, point on the object, object's outward normal there),
+    for the robot geometry among geom_ids nearest the object."""
+    best = None
+    req = coal.DistanceRequest()
+    for i in geom_ids:
+        res = coal.DistanceResult()
+        g = robot.geom.geometryObjects[i].geometry
+        d = coal.distance(g, pin_to_coal(data.geom.oMg[i]), obj, obj_tf, req, res)
+        if best is None or d < best[0]:
+            best = (d, np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2()),
+                    -np.array(res.normal))
+    return best
+
+
+def pin_to_coal(se3: pin.SE3) -> coal.Transform3s:
+    return coal.Transform3s(se3.rotation, se3.translation)

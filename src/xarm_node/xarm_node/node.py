@@ -1,0 +1,136 @@
+"""xarm: trajectory time planning and execution of the arm (thesis 5.2.3), as a GenoM module.
+
+    component xarm
+      port in  sensor_msgs::JointState qarm/state;
+      port out trajectory_msgs::JointTrajectory trajectory;
+      task exec { period: 10 ms };
+      activity track_path(in path, in speed_scale, in dry_run) {
+        codels start (plan), execute (qarm/track), wait, stop (qarm/stop);
+        interrupts track_path; throws unknown_joint, joint_limit, no_robot_state,
+        execution_failed };
+"""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from genom import ETHER, Activity, BadInput, Client, Component, GenomError, Input, Pause, Poster, Task
+from imap_interfaces.srv import Stop, Track, TrackPath
+from imap_robots import joint_state, load
+from imap_robots.joint_state import UnknownJoint
+
+from .planner import plan
+
+START_TOL = 1e-3  # rad: a path starting farther from the robot gets the robot's pose prepended
+
+
+def init(m):
+    ids = SimpleNamespace()
+    ids.robot = load(m.params.end_effector)
+    ids.vmax, ids.amax = ids.robot.vmax, ids.robot.amax
+    return ids
+
+
+def check(c):
+    path, robot = c.req.path, c.ids.robot
+    if not 0.0 <= c.req.speed_scale <= 1.0:
+        raise BadInput(f"speed_scale {c.req.speed_scale} not in [0, 1]")
+    if not path.points:
+        raise BadInput("empty path")
+    try:
+        idx = joint_state.indices(robot, list(path.joint_names))
+    except UnknownJoint as e:
+        raise GenomError("xarm::unknown_joint", str(e)) from None
+    for k, p in enumerate(path.points):
+        if len(p.positions) != len(idx):
+            raise BadInput(f"point {k}: {len(p.positions)} positions for {len(idx)} joints")
+        pos = np.asarray(p.positions)
+        out = (pos < robot.lower[idx] - 1e-9) | (pos > robot.upper[idx] + 1e-9)
+        if out.any():
+            j = int(np.flatnonzero(out)[0])
+            raise GenomError("xarm::joint_limit", f"point {k}: {path.joint_names[j]}={pos[j]:.4g} "
+                             f"outside [{robot.lower[idx][j]:.4g}, {robot.upper[idx][j]:.4g}]")
+
+
+def to_trajectory(robot, p) -> JointTrajectory:
+    traj = JointTrajectory(joint_names=list(robot.names))
+    for t, q, qd in zip(p.times, p.positions, p.velocities):
+        sec = int(t)
+        pt = JointTrajectoryPoint(positions=q.tolist(), velocities=qd.tolist())
+        pt.time_from_start.sec, pt.time_from_start.nanosec = sec, int(round((t - sec) * 1e9)) % 10**9
+        traj.points.append(pt)
+    return traj
+
+
+def start(a):
+    ids, robot = a.ids, a.ids.robot
+    state = a.read("state")
+    if state is None:
+        raise GenomError("xarm::no_robot_state", "nothing received on the qarm state poster yet")
+    current = joint_state.from_msg(robot, state)
+    idx = joint_state.indices(robot, list(a.req.path.joint_names))
+    configs = []
+    for p in a.req.path.points:  # joints the path does not name keep the robot's value
+        q = (configs[-1] if configs else current).copy()
+        q[idx] = p.positions
+        configs.append(q)
+    if np.abs(configs[0] - current).max() > START_TOL:
+        configs.insert(0, current)
+    p = plan(robot, np.array(configs), ids.vmax, ids.amax, a.req.speed_scale)
+    a.rep.trajectory = to_trajectory(robot, p)
+    a.rep.duration, a.rep.max_deviation = p.duration, p.max_deviation
+    a.rep.cartesian_segments = p.cartesian_segments
+    a.write("trajectory", a.rep.trajectory)
+    if a.req.dry_run:
+        a.rep.final = joint_state.to_msg(robot, p.positions[-1])
+        return ETHER
+    return "execute"
+
+
+def execute(a):
+    a.local.track = a.call("track", Track.Request(trajectory=a.rep.trajectory))
+    return Pause("wait")
+
+
+def wait(a):
+    if not a.local.track.done():
+        return Pause("wait")
+    reply = a.local.track.result()
+    if not reply.success:
+        raise GenomError("xarm::execution_failed", f"{reply.exception}: {reply.detail}")
+    a.rep.final = reply.final
+    return ETHER
+
+
+def stop(a):
+    """Interrupted while executing: stop the arm (qarm decelerates), then end."""
+    if not hasattr(a.local, "track"):
+        return ETHER
+    if not hasattr(a.local, "stopping"):
+        a.local.stopping = a.call("stop", Stop.Request())
+    return ETHER if a.local.stopping.done() else Pause("stop")
+
+
+component = Component(
+    name="xarm",
+    parameters={"end_effector": "gripper3", "qarm": "qarm"},
+    init=init,
+    inputs=[Input("state", "/{qarm}/state", JointState)],
+    clients=[Client("track", Track, "/{qarm}/track"), Client("stop", Stop, "/{qarm}/stop")],
+    posters=[Poster("trajectory", JointTrajectory)],
+    tasks=[Task("exec", period=0.01)],
+    services=[
+        Activity("track_path", TrackPath, task="exec", interrupts=["track_path"], validate=check,
+                 throws=["unknown_joint", "joint_limit", "no_robot_state", "execution_failed"],
+                 codels={"start": start, "execute": execute, "wait": wait, "stop": stop}),
+    ],
+)
+
+
+def main(args=None):
+    from genom import main as run
+
+    run(component, args)
