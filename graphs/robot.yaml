@@ -1,4 +1,6 @@
-# The simulated robot alone: qarm, xarm, fingm (tests of issue 3, manual driving).
+# The simulated robot: qarm (the robot), xarm (trajectories), fingm (fingers). Tests of the robot
+# modules and manual driving; the full IMAP graph is graphs/imap.yaml.
 modules:
-  qarm: {package: qarm_sim_node, executable: qarm_sim_node, component: "qarm_sim_node.node:component",
-         parameters: {time_scale: 1.0}}
+  qarm: {package: qarm_sim_node, executable: qarm_sim_node, component: "qarm_sim_node.node:component"}
+  xarm: {package: xarm_node, executable: xarm_node, component: "xarm_node.node:component"}
+  fingm: {package: fingm_node, executable: fingm_node, component: "fingm_node.node:component"}

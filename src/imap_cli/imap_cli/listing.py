@@ -11,7 +11,7 @@ from imap_interfaces.msg import GenomState
 from .graph import cli_node, modules, spin_until
 
 
-def settled_modules(node, wait: float, quiet: float = 0.5) -> dict:
+def settled_modules(node, wait: float, quiet: float = 1.0) -> dict:
     """Modules in the graph once discovery settles: unchanged for `quiet` s, or after `wait` s."""
     t_end = time.monotonic() + wait
     found, since = {}, time.monotonic()

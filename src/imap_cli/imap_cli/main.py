@@ -29,6 +29,8 @@ def parser() -> argparse.ArgumentParser:
     u = sub.add_parser("up", help="start a graph of modules (Ctrl-C stops them all)")
     u.add_argument("graph", nargs="?", help="graph file (default graphs/imap.yaml)")
     u.add_argument("--single-process", action="store_true", help="spin all in one executor")
+    u.add_argument("-p", "--param", action="append", metavar="MODULE.PARAM:=VALUE",
+                   help="set a module parameter, e.g. -p qarm.time_scale:=4.0")
     u.add_argument("--timeout", type=float, default=60.0, help="s to wait for modules to answer")
 
     w = sub.add_parser("wait", help="wait until modules answer: imap wait gp qarm")

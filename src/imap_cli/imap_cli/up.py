@@ -145,9 +145,22 @@ def run_single_process(mods: dict) -> int:
     return 0
 
 
+def override(mods: dict, settings: list[str]) -> None:
+    """Apply `instance.parameter:=value` settings (value in YAML) to the graph's modules."""
+    for item in settings or []:
+        key, sep, value = item.partition(":=")
+        inst, dot, param = key.partition(".")
+        if not sep or not dot or inst not in mods:
+            raise ValueError(f"bad parameter setting {item!r}: use <module>.<parameter>:=<value> "
+                             f"with a module of the graph ({', '.join(mods)})")
+        mods[inst].setdefault("parameters", {})
+        mods[inst]["parameters"] = dict(mods[inst]["parameters"] or {}, **{param: yaml.safe_load(value)})
+
+
 def run(args) -> int:
     try:
         mods = load_graph(args.graph or DEFAULT_GRAPH)
+        override(mods, args.param)
     except (OSError, ValueError) as e:
         print(f"imap up: {e}", file=sys.stderr)
         return 2

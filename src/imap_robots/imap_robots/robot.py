@@ -76,9 +76,9 @@ class Robot:
         return RobotData(self.model.createData(), pin.GeometryData(self.geom))
 
     def neutral(self) -> np.ndarray:
-        """Arm folded above the base, fingers open, base at the origin."""
+        """Arm folded, tool ahead of the base and pointing down, fingers open, base at the origin."""
         q = np.zeros(self.model.nq)
-        q[self.arm_idx] = (0.0, -0.3, 2.0, 0.0, 1.0, 0.0)
+        q[self.arm_idx] = (0.0, 0.5, -2.0, 0.0, -1.0, 0.0)
         q[self.finger_idx] = self.open_fingers()
         return q
 

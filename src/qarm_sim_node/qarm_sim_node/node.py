@@ -191,16 +191,17 @@ def goto_motion(ids, names, positions, scale):
     idx = joint_state.indices(robot, list(names))
     goal = ids.q.copy()
     goal[idx] = positions
-    scale = scale or 1.0
+    scale = scale or 1.0  # a time scaling: speeds x scale, accelerations x scale^2
     parts, motions = [], []
     joints = np.array([i for i in idx if i not in robot.base_idx], dtype=int)
     if len(joints):
-        motions.append(M.trapezoid(ids.q, goal, joints, ids.vmax[joints] * scale, ids.amax[joints]))
+        motions.append(M.trapezoid(ids.q, goal, joints, ids.vmax[joints] * scale,
+                                   ids.amax[joints] * scale**2))
         parts.append(joints)
     if any(i in robot.base_idx for i in idx):
         b = robot.base_idx
-        motions.append(M.drive(ids.q, goal[b], b, P.BASE_SPEED[0] * scale, P.BASE_ACCEL[0],
-                               P.BASE_SPEED[1] * scale, P.BASE_ACCEL[1]))
+        motions.append(M.drive(ids.q, goal[b], b, P.BASE_SPEED[0] * scale, P.BASE_ACCEL[0] * scale**2,
+                               P.BASE_SPEED[1] * scale, P.BASE_ACCEL[1] * scale**2))
         parts.append(b)
     return M.parallel(motions, parts, ids.q)
 

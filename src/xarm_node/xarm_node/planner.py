@@ -29,7 +29,8 @@ def plan(robot, configs, vmax, amax, speed_scale: float = 1.0) -> Plan:
     if not segs:
         q = np.asarray(configs, float)[:1]
         return Plan(np.zeros(1), q, np.zeros_like(q), 0.0, 0, 0)
-    pieces = [timing.segment_trajectory(s.waypoints, vmax * scale, amax) for s in segs]
+    # a speed scale s is a time scaling: speeds x s, accelerations x s^2, durations / s
+    pieces = [timing.segment_trajectory(s.waypoints, vmax * scale, amax * scale**2) for s in segs]
     data = robot.data()
     worst = 0.0
     for seg, (t, q, _) in zip(segs, pieces):
