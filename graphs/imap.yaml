@@ -1,3 +1,5 @@
 # The IMAP graph (thesis Fig. 5.4). Modules are added here as they land.
 modules:
-  demo: {package: genom, executable: genom_demo, component: "genom.demo:component"}
+  qarm: {package: qarm_sim_node, executable: qarm_sim_node, component: "qarm_sim_node.node:component"}
+  xarm: {package: xarm_node, executable: xarm_node, component: "xarm_node.node:component"}
+  fingm: {package: fingm_node, executable: fingm_node, component: "fingm_node.node:component"}
