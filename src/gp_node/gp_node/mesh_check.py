@@ -1,0 +1,51 @@
+"""Input meshes are checked before any planning: empty, NaN, degenerate, non-watertight.
+
+A mesh that is not watertight is repaired when trimesh can (merging duplicate vertices, fixing
+winding and normals, filling small holes); the reply then says it was repaired. A mesh that stays
+open or has no volume is refused: mass properties (thesis 3.2.2) need a closed surface.
+"""
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+
+
+class MeshError(ValueError):
+    """The mesh cannot be used; `name` is the exception the request replies with."""
+
+    def __init__(self, name: str, detail: str):
+        super().__init__(detail)
+        self.name, self.detail = name, detail
+
+
+def checked_mesh(vertices, faces) -> tuple[trimesh.Trimesh, str]:
+    """A closed, consistently oriented trimesh, and a note of the repairs made ('' if none)."""
+    v = np.asarray(vertices, dtype=float).reshape(-1, 3)
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    if len(v) == 0 or len(f) == 0:
+        raise MeshError("genom::bad_input", f"empty mesh ({len(v)} vertices, {len(f)} triangles)")
+    if not np.all(np.isfinite(v)):
+        raise MeshError("genom::bad_input", "mesh vertices hold NaN or infinity")
+    if f.min() < 0 or f.max() >= len(v):
+        raise MeshError("genom::bad_input", f"triangles index vertices outside 0..{len(v) - 1}")
+    mesh = trimesh.Trimesh(v, f, process=True, validate=True)
+    notes = []
+    if len(mesh.faces) < 4 or mesh.area <= 0:
+        raise MeshError("gp::degenerate_mesh", "the mesh has no area (all triangles degenerate)")
+    if not mesh.is_watertight:
+        trimesh.repair.fill_holes(mesh)
+        trimesh.repair.fix_normals(mesh)
+        if not mesh.is_watertight:
+            open_edges = len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1))
+            raise MeshError("gp::not_watertight", f"the mesh has {open_edges} open edges and "
+                            "could not be repaired")
+        notes.append("repaired: holes filled to make the mesh watertight")
+    if not mesh.is_winding_consistent:
+        trimesh.repair.fix_winding(mesh)
+        notes.append("repaired: triangle winding made consistent")
+    if mesh.volume < 0:
+        mesh.invert()
+        notes.append("repaired: normals flipped outward")
+    if mesh.volume <= 1e-12:
+        raise MeshError("gp::degenerate_mesh", f"the mesh encloses no volume ({mesh.volume:.3g} m^3)")
+    return mesh, "; ".join(notes)

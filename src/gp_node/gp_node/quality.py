@@ -1,0 +1,56 @@
+"""Grasp quality (thesis 3.5): the wrench-space measures and the facet-border penalty.
+
+- L1 (Ferrari-Canny, eq. 3.14-3.16): the distance from the origin to the nearest facet of the
+  convex hull of the primitive wrenches (m-edge friction cones of unit height, torques scaled by
+  1/r, r the largest distance from the mass centre: scale invariant). 0 if not force-closure.
+- L-infinity: the same distance for the Minkowski sum of the contacts' wrench sets.
+- Facet penalty (3.5.2): the inscribed circle of a contact's facet (centre I, radius R_c = area /
+  semi-perimeter, eq. 3.17) and the circle of radius R_c/2 split the facet in three regions;
+  contacts outside the inner circle (near the borders) are penalised.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+PENALTY = (1.0, 0.5, 0.2)   # quality factor of a contact in region 1 (centre), 2, 3 (border)
+
+
+def l1_quality(wrenches: np.ndarray) -> float:
+    """Distance from the origin to the boundary of conv(wrenches) (K, 6); 0 if not inside."""
+    try:
+        hull = ConvexHull(wrenches)
+    except (QhullError, ValueError):
+        return 0.0   # the wrenches do not span the 6D wrench space
+    offsets = -hull.equations[:, -1]   # facet normals are unit: n.x + b <= 0 inside
+    return float(max(offsets.min(), 0.0))
+
+
+def linf_quality(wrenches: np.ndarray, contacts: int = 3) -> float:
+    """L-infinity measure: the hull of the sums of one primitive wrench per contact."""
+    per = np.asarray(wrenches).reshape(contacts, -1, 6)
+    sums = per[0]
+    for w in per[1:]:
+        sums = (sums[:, None, :] + w[None, :, :]).reshape(-1, 6)
+    return l1_quality(sums)
+
+
+def facet_penalty(mesh, points: np.ndarray, faces: np.ndarray, min_radius: float = 0.0) -> np.ndarray:
+    """(N,) product over contacts of the region factor; facets whose inscribed circle is smaller
+    than `min_radius` (the fingertip covers several of them) are not penalised."""
+    points = np.asarray(points, float).reshape(-1, 3)
+    f = np.asarray(faces).reshape(-1)
+    tri = mesh.vertices[mesh.faces[f]]                       # (K, 3, 3) corners A, B, C
+    a = np.linalg.norm(tri[:, 1] - tri[:, 2], axis=1)        # side opposite A
+    b = np.linalg.norm(tri[:, 2] - tri[:, 0], axis=1)
+    c = np.linalg.norm(tri[:, 0] - tri[:, 1], axis=1)
+    s = (a + b + c) / 2
+    area = np.sqrt(np.maximum(s * (s - a) * (s - b) * (s - c), 0.0))   # Heron
+    rc = area / np.maximum(s, 1e-300)                                   # eq. 3.17
+    incentre = (a[:, None] * tri[:, 0] + b[:, None] * tri[:, 1] + c[:, None] * tri[:, 2]) \
+        / np.maximum(2 * s, 1e-300)[:, None]
+    d = np.linalg.norm(points - incentre, axis=1)
+    factor = np.where(d <= rc / 2, PENALTY[0], np.where(d <= rc, PENALTY[1], PENALTY[2]))
+    factor = np.where(rc > min_radius, factor, 1.0)
+    n_contacts = np.asarray(faces).shape[-1] if np.asarray(faces).ndim > 1 else 1
+    return factor.reshape(-1, n_contacts).prod(1)
