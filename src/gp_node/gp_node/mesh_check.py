@@ -1,13 +1,18 @@
 """Input meshes are checked before any planning: empty, NaN, degenerate, non-watertight.
 
 A mesh that is not watertight is repaired when trimesh can (merging duplicate vertices, fixing
-winding and normals, filling small holes); the reply then says it was repaired. A mesh that stays
-open or has no volume is refused: mass properties (thesis 3.2.2) need a closed surface.
+winding and normals, filling small holes); the reply then says it was repaired. A scanned mesh
+left with a few defective edges (at most 0.1%, as some YCB models) is accepted with a note: its
+volume integrals are then approximate. Anything more open, or without volume, is refused: mass
+properties (thesis 3.2.2) need a closed surface.
 """
 from __future__ import annotations
 
 import numpy as np
 import trimesh
+
+
+MAX_DEFECTS = 1e-3  # fraction of edges that may stay open (a few seams of a scanned mesh)
 
 
 class MeshError(ValueError):
@@ -33,13 +38,19 @@ def checked_mesh(vertices, faces) -> tuple[trimesh.Trimesh, str]:
     if len(mesh.faces) < 4 or mesh.area <= 0:
         raise MeshError("gp::degenerate_mesh", "the mesh has no area (all triangles degenerate)")
     if not mesh.is_watertight:
+        mesh.merge_vertices(digits_vertex=6)       # seams of coincident but separate vertices
         trimesh.repair.fill_holes(mesh)
         trimesh.repair.fix_normals(mesh)
-        if not mesh.is_watertight:
-            open_edges = len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1))
-            raise MeshError("gp::not_watertight", f"the mesh has {open_edges} open edges and "
-                            "could not be repaired")
-        notes.append("repaired: holes filled to make the mesh watertight")
+        if mesh.is_watertight:
+            notes.append("repaired: holes filled to make the mesh watertight")
+        else:
+            bad = len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)) + \
+                len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=3))
+            if bad > MAX_DEFECTS * len(mesh.edges_unique):
+                raise MeshError("gp::not_watertight", f"the mesh has {bad} open or non-manifold "
+                                f"edges of {len(mesh.edges_unique)} and could not be repaired")
+            notes.append(f"repaired partly: {bad} open or non-manifold edges of "
+                         f"{len(mesh.edges_unique)} remain; mass properties are approximate")
     if not mesh.is_winding_consistent:
         trimesh.repair.fix_winding(mesh)
         notes.append("repaired: triangle winding made consistent")

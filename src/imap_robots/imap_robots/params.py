@@ -47,7 +47,10 @@ GRIPPER3_TOOL_Z = GRIPPER3_PALM[2] + GRIPPER3_FINGER_LENGTH
 
 # Barrett BH8 (ENVIRONMENT.md): F1/F2 spread about palm-normal axes at (+-25, 0) mm, F3 fixed at
 # (0, -50) mm; knuckle 50 mm, proximal 70 mm, distal 55 mm; inner joint 0-140 deg; the outer joint
-# follows theta_outer = BH_OUTER_OFFSET + BH_TAU * theta_inner (thesis eq. 3.9-3.11).
+# follows theta_outer = BH_OUTER_OFFSET + BH_TAU * theta_inner (thesis eq. 3.9-3.11). Barrett's
+# kinematic tables put ~42 deg in that offset for a distal link whose shape is bent; our distal
+# link is a straight box, so a 42 deg offset would leave the "open" hand half closed (fingertips
+# 2 cm apart): the offset kept here is the small residual bend of the open finger.
 BARRETT_JOINTS = ("bh_spread_1", "bh_spread_2", "bh_f1_inner", "bh_f1_outer", "bh_f2_inner",
                   "bh_f2_outer", "bh_f3_inner", "bh_f3_outer")
 BH_SPREAD_BASES = ((0.025, 0.0), (-0.025, 0.0))
@@ -56,7 +59,7 @@ BH_KNUCKLE, BH_PROXIMAL, BH_DISTAL = 0.05, 0.07, 0.055
 BH_INNER_RANGE = (0.0, radians(140))
 BH_SPREAD_RANGE = (0.0, pi)
 BH_TAU = 1.0 / 3.0
-BH_OUTER_OFFSET = radians(45)
+BH_OUTER_OFFSET = radians(10)
 BH_SPEED = 1.0                       # rad/s per finger joint
 BH_PALM_RADIUS, BH_PALM_HEIGHT = 0.045, 0.08
 BH_LINK_WIDTH = 0.022

@@ -1,0 +1,95 @@
+"""Contact points of the Barrett hand (thesis 3.3.1, Alg. 10, eq. 3.9-3.11).
+
+The hand frame H_F is placed on the grasp frame. Each finger is a planar two-link chain whose
+outer joint follows the inner one (theta_2 = offset + tau theta_1), so its fingertip sweeps a
+curve as theta_1 goes from 0 to its limit. The contact is where that curve first meets the object
+surface: the curve is sampled (in the hand frame, once per spread value, by the robot's own
+forward kinematics), each chord is cast as a ray on the mesh, and theta_1 at the hit is the
+solution of eq. 3.11 on that chord (linear in mu along P = P_1 + mu (P_2 - P_1), eq. 3.10).
+Besides the fingertip, points along the proximal and distal links sweep their own curves (on the
+links' inner faces), so that an object smaller than the finger is met by the link that reaches
+it first (the thesis' fingertip-only model would let the fingertip pass over it).
+"""
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from imap_robots import params as P
+
+from .gripper3 import Contacts
+
+SAMPLES = 15  # curve samples over the inner joint range (10 degrees apart)
+LINK_POINTS = ((0.25, 0.0), (0.5, 0.0), (0.75, 0.0), (1.0, 0.0), (1.0, 0.33), (1.0, 0.67), (1.0, 1.0))
+# (fraction along the proximal link, fraction along the distal link) of the sampled points
+
+
+@lru_cache(maxsize=None)
+def fingertip_curves(robot, spread: float) -> tuple[np.ndarray, np.ndarray]:
+    """(3 fingers, len(LINK_POINTS), SAMPLES, 3) positions in the hand (tool) frame of points on
+    each finger's links (the last one its fingertip), and the inner angles."""
+    thetas = np.linspace(P.BH_INNER_RANGE[0], P.BH_INNER_RANGE[1], SAMPLES)
+    data = robot.data()
+    curves = np.zeros((3, len(LINK_POINTS), SAMPLES, 3))
+    for k, th in enumerate(thetas):
+        q = robot.neutral()
+        q[robot.finger_idx] = robot.barrett_joints(spread, [th, th, th])
+        inv = np.linalg.inv(robot.frame_pose(q, "tool", data))
+        for f in range(3):
+            inner = (inv @ robot.frame_pose(q, f"bh_f{f + 1}_proximal", data))[:3, 3]
+            outer = (inv @ robot.frame_pose(q, f"bh_f{f + 1}_distal", data))[:3, 3]
+            tip = (inv @ robot.frame_pose(q, f"bh_f{f + 1}_tip", data))[:3, 3]
+            for j, (a, b) in enumerate(LINK_POINTS):
+                curves[f, j, k] = inner + a * (outer - inner) + b * (tip - outer)
+    # the links' inner faces lead by half a link width in the direction they sweep
+    sweep = np.gradient(curves, axis=2)
+    sweep /= np.maximum(np.linalg.norm(sweep, axis=-1, keepdims=True), 1e-12)
+    return curves + P.BH_LINK_WIDTH / 2 * sweep, thetas
+
+
+STANDOFFS = (0.01, 0.03, 0.05, 0.07, 0.09)  # m from the palm to the object along the approach
+
+
+def standoff_frames(frames: np.ndarray, obj) -> np.ndarray:
+    """The grasp frames, and copies moved back along their approach axis so that the palm stands
+    off the object: the hand frame is BH_TOOL_Z - BH_PALM_HEIGHT ahead of the palm, which for an
+    object larger than that would put the palm inside it."""
+    ahead = P.BH_TOOL_Z - P.BH_PALM_HEIGHT
+    local = obj.mesh.vertices - obj.inertia.center
+    out = [frames]
+    for gap in STANDOFFS:
+        z = frames[:, :3, 2]
+        reach_back = -(local @ z.T).min(0)            # object extent behind each frame's origin
+        shift = np.maximum(reach_back + gap - ahead, 0.0)
+        moved = frames.copy()
+        moved[:, :3, 3] -= shift[:, None] * z
+        out.append(moved[shift > 0])
+    return np.concatenate(out)
+
+
+def contacts(caster, frames: np.ndarray, robot, spread: float = 0.0) -> Contacts:
+    curves, thetas = fingertip_curves(robot, float(spread))
+    n, npts = len(frames), curves.shape[1]
+    rot, org = frames[:, :3, :3], frames[:, :3, 3]
+    world = np.einsum("nij,fpkj->nfpki", rot, curves) + org[:, None, None, None, :]  # (n,3,P,S,3)
+    start, chord = world[..., :-1, :], np.diff(world, axis=-2)
+    length = np.linalg.norm(chord, axis=-1)
+    hit, pts, faces, dist = caster.first(start.reshape(-1, 3), (chord / length[..., None]).reshape(-1, 3))
+    shape = start.shape[:4]                                                   # (n, 3, P, S-1)
+    hit = (hit & (dist <= length.reshape(-1)) & (dist >= 0)).reshape(shape)
+    pts, faces = pts.reshape(*shape, 3), faces.reshape(shape)
+    mu = np.where(hit, dist.reshape(shape) / length, np.inf)
+    when = np.where(hit, np.arange(shape[3]) + mu, np.inf)                    # chord index + mu
+    first_point = when.min(3)                                                 # (n, 3, P)
+    point = first_point.argmin(2)                                             # the link point that touches first
+    t = np.take_along_axis(first_point, point[..., None], 2)[..., 0]          # (n, 3)
+    valid = np.isfinite(t).all(1) & (t > 1e-3).all(1)  # t = 0: touching at the open position
+    chord_k = np.where(np.isfinite(t), np.floor(t), 0).astype(int)
+    theta = thetas[0] + np.where(np.isfinite(t), t, 0.0) * (thetas[1] - thetas[0])
+    sel = lambda a: a[np.arange(n)[:, None], np.arange(3)[None], point, chord_k]  # noqa: E731
+    points, face = sel(pts), sel(faces)
+    normals = np.zeros((n, 3, 3))
+    normals[valid] = -caster.normals[face[valid]]
+    fingers = np.concatenate([np.full((n, 1), spread), theta], 1)             # spread, 3 inner
+    return Contacts(frames.copy(), points, normals, np.where(valid[:, None], face, -1), fingers, valid)

@@ -1,0 +1,172 @@
+"""The grasp planner (thesis Alg. 7): generate, filter cheapest first, rank, place the robot.
+
+1. grasp frames on the inertial axes (Alg. 8) and their contact points (Alg. 9 or 10);
+2. the end effector can reach the contacts (opening, finger range);
+3. force closure (Li, vectorised over all candidates);
+4. quality: Ferrari-Canny L1 x facet penalty; candidates sorted best first;
+5. in that order: the hand is collision-free, then (whole-robot mode) a base placement, the arm's
+   IK and a collision-free robot; the first `max_grasps` that pass are the answer.
+Deterministic for a given seed (the seed only drives the base placements).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from imap_robots import collision
+from imap_robots.scene import Scene
+
+from . import barrett, gripper3
+from .force_closure import li_force_closure, primitive_wrenches
+from .frames import grasp_frames
+from .inertia import Inertia, inertia
+from .quality import facet_penalty, l1_quality, linf_quality
+from .raycast import Caster
+from .reach import HandChecker, base_placements, reach
+
+BARRETT_SPREADS = (0.0, np.pi / 2)
+
+
+@dataclass
+class Grasp:
+    frame: np.ndarray          # 4x4 grasp (tool) frame in the world
+    contacts: np.ndarray       # (3, 3) world
+    normals: np.ndarray        # (3, 3) world, into the object
+    faces: np.ndarray          # (3,)
+    fingers: np.ndarray        # finger values of the contact generator
+    quality: float
+    quality_l1: float
+    penalty: float
+    quality_linf: float = 0.0
+    configuration: np.ndarray | None = None
+
+
+@dataclass
+class Counts:
+    generated: int = 0
+    within_stroke: int = 0
+    force_closure: int = 0
+    collision_free: int = 0
+    reachable: int = 0
+    seconds: dict = field(default_factory=dict)
+
+    def summary(self) -> str:
+        return (f"{self.generated} generated, {self.within_stroke} within the end effector's reach, "
+                f"{self.force_closure} force-closure, {self.collision_free} collision-free, "
+                f"{self.reachable} reachable")
+
+
+@dataclass
+class ObjectModel:
+    """What the planner needs of an object, built once per mesh (object frame)."""
+
+    mesh: object
+    inertia: Inertia
+    extents: np.ndarray
+    caster: Caster
+    bvh: object
+
+    @classmethod
+    def build(cls, mesh):
+        inert = inertia(mesh)
+        local = (mesh.vertices - inert.center) @ inert.axes
+        extents = local.max(0) - local.min(0)
+        return cls(mesh, inert, extents, Caster(mesh), collision.mesh_bvh(mesh.vertices, mesh.faces))
+
+
+def candidates(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, spins: int = 4):
+    frames = grasp_frames(obj.inertia, obj.extents, displacements=displacements, tilts=tilts, spins=spins)
+    if robot.end_effector == "gripper3":
+        return gripper3.contacts(obj.caster, frames)
+    frames = barrett.standoff_frames(grasp_frames(obj.inertia, obj.extents, displacements=1,
+                                                  tilts=0, spins=2), obj)
+    parts = [barrett.contacts(obj.caster, frames, robot, s) for s in BARRETT_SPREADS]
+    return gripper3.Contacts(*(np.concatenate([getattr(p, f) for p in parts])
+                               for f in ("frames", "points", "normals", "faces", "fingers", "valid")))
+
+
+def quality_of(obj: ObjectModel, c, k: int, mu: float, m: int = 8):
+    """(quality, L1, penalty) of candidate k: Ferrari-Canny L1 x the facet-border penalty."""
+    from .gripper3 import R_F
+
+    w = primitive_wrenches(c.points[k:k + 1], c.normals[k:k + 1], obj.inertia.center,
+                           obj.inertia.radius, mu, m)[0]
+    l1 = l1_quality(w)
+    penalty = float(facet_penalty(obj.mesh, c.points[k:k + 1], c.faces[k:k + 1], min_radius=R_F)[0])
+    return l1 * penalty, l1, penalty
+
+
+def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free_hand=False,
+         seed: int = 0, collect: int = 20, friction: float = 0.5, time_budget: float = 0.0,
+         start=None, m: int = 8) -> tuple[list[Grasp], Counts]:
+    """Grasps of `obj` at `object_pose` among `obstacles` [(name, v, f, pose)], best first.
+
+    As Alg. 7: candidates are taken in generation order (mass centre first, least tilted first)
+    through the filters until `collect` grasps pass them all (or the time budget runs out); their
+    quality ranks them."""
+    t0 = time.perf_counter()
+    counts = Counts()
+    c = candidates(robot, obj)
+    counts.generated = len(c.valid)
+    c = c.take(c.valid)
+    counts.within_stroke = len(c.valid)
+    t1 = time.perf_counter()
+    c = c.take(li_force_closure(c.points, c.normals, friction))
+    counts.force_closure = len(c.valid)
+    t2 = time.perf_counter()
+    pose = np.asarray(object_pose, float)
+    hand = HandChecker(robot, [(obj.bvh, collision.transform(pose))] +
+                       [(collision.mesh_bvh(v, f), collision.transform(p)) for _, v, f, p in obstacles])
+    scene = None
+    if not free_hand and counts.force_closure:
+        skip = {"object": list(robot.finger_names)}
+        scene = Scene(robot, list(obstacles) + [("object", obj.mesh.vertices, obj.mesh.faces, pose)], skip)
+        rng = np.random.default_rng(seed)
+        bases = base_placements((pose @ np.append(obj.inertia.center, 1))[:3], rng, start=start)
+        data = scene.data()
+    found, t_coll, t_reach, t_qual = [], 0.0, 0.0, 0.0
+    for k in range(counts.force_closure):
+        if time_budget and time.perf_counter() - t0 > time_budget:
+            break
+        ta = time.perf_counter()
+        frame = pose @ c.frames[k]
+        free = hand.free(frame, c.fingers[k])
+        t_coll += time.perf_counter() - ta
+        if not free:
+            continue
+        counts.collision_free += 1
+        q = None
+        if scene is not None:
+            tb = time.perf_counter()
+            q = reach(robot, scene, frame, c.fingers[k], bases, data=data)
+            t_reach += time.perf_counter() - tb
+            if q is None:
+                continue
+        counts.reachable += 1
+        tq = time.perf_counter()
+        found.append(_grasp(obj, pose, c, k, friction, m, q))
+        t_qual += time.perf_counter() - tq
+        if len(found) >= max(1, collect):
+            break
+    found.sort(key=lambda g: -g.quality)  # stable: equal qualities keep the generation order
+    counts.seconds = {"generate": t1 - t0, "force_closure": t2 - t1, "quality": t_qual,
+                      "collision": t_coll, "reach": t_reach, "total": time.perf_counter() - t0}
+    return found, counts
+
+
+def _grasp(obj, pose, c, k, mu, m, q) -> Grasp:
+    rot = pose[:3, :3]
+    quality, l1, penalty = quality_of(obj, c, k, mu, m)
+    return Grasp(frame=pose @ c.frames[k], contacts=(rot @ c.points[k].T).T + pose[:3, 3],
+                 normals=(rot @ c.normals[k].T).T, faces=c.faces[k], fingers=c.fingers[k],
+                 quality=quality, quality_l1=l1, penalty=penalty, configuration=q)
+
+
+def with_linf(obj: ObjectModel, pose, grasp: Grasp, mu: float, m: int = 8) -> Grasp:
+    """Set the L-infinity measure (a hull of m^3 points: for the chosen grasps only)."""
+    centre = pose[:3, :3] @ obj.inertia.center + pose[:3, 3]
+    w = primitive_wrenches(grasp.contacts[None], grasp.normals[None], centre, obj.inertia.radius, mu, m)[0]
+    grasp.quality_linf = linf_quality(w)
+    return grasp
