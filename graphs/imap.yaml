@@ -3,3 +3,4 @@ modules:
   qarm: {package: qarm_sim_node, executable: qarm_sim_node, component: "qarm_sim_node.node:component"}
   xarm: {package: xarm_node, executable: xarm_node, component: "xarm_node.node:component"}
   fingm: {package: fingm_node, executable: fingm_node, component: "fingm_node.node:component"}
+  gp: {package: gp_node, executable: gp_node, component: "gp_node.node:component"}

@@ -79,11 +79,21 @@ def _li_chunk(points, normals, mu):
     return ok
 
 
-def cone_edges(normals: np.ndarray, mu: float, m: int = 8) -> np.ndarray:
-    """(N, 3, m, 3): the m edges of each friction cone at unit normal height (thesis eq. 3.14)."""
+def cone_edges(normals: np.ndarray, mu: float, m: int = 8, points=None) -> np.ndarray:
+    """(N, 3, m, 3): the m edges of each friction cone at unit normal height (thesis eq. 3.14).
+
+    The edges start from the direction towards the next contact (projected on the tangent
+    plane), so that the discretised cones turn with the object: the quality does not depend on
+    how the object is placed."""
     normals = np.asarray(normals, float)
-    helper = np.where(np.abs(normals[..., :1]) < 0.9, np.array([1.0, 0, 0]), np.array([0, 1.0, 0]))
-    t1 = np.cross(normals, helper)
+    if points is not None:
+        ref = np.roll(np.asarray(points, float), -1, axis=-2) - points
+    else:
+        ref = np.zeros_like(normals)
+    ref = ref - (ref * normals).sum(-1, keepdims=True) * normals
+    fallback = np.where(np.abs(normals[..., :1]) < 0.9, np.array([1.0, 0, 0]), np.array([0, 1.0, 0]))
+    small = np.linalg.norm(ref, axis=-1, keepdims=True) < 1e-9
+    t1 = np.where(small, np.cross(normals, fallback), ref)
     t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
     t2 = np.cross(normals, t1)
     phi = 2 * np.pi * np.arange(m) / m
@@ -93,7 +103,7 @@ def cone_edges(normals: np.ndarray, mu: float, m: int = 8) -> np.ndarray:
 
 def primitive_wrenches(points, normals, center, radius, mu: float, m: int = 8) -> np.ndarray:
     """(N, 3m, 6) wrenches [f, (c - centre) x f / r] of the cone edges (torques scaled by 1/r)."""
-    f = cone_edges(normals, mu, m)                                     # (N, 3, m, 3)
+    f = cone_edges(normals, mu, m, points)                             # (N, 3, m, 3)
     radius = np.asarray(radius, float)
     radius = radius.reshape(-1, 1, 1, 1) if radius.ndim else radius
     arm = (np.asarray(points, float) - center)[..., None, :] / radius   # (N, 3, 1, 3)

@@ -3,7 +3,7 @@
 - L1 (Ferrari-Canny, eq. 3.14-3.16): the distance from the origin to the nearest facet of the
   convex hull of the primitive wrenches (m-edge friction cones of unit height, torques scaled by
   1/r, r the largest distance from the mass centre: scale invariant). 0 if not force-closure.
-- L-infinity: the same distance for the Minkowski sum of the contacts' wrench sets.
+- L-infinity: the same distance for the Minkowski sum of the contacts' wrench sets (with 0).
 - Facet penalty (3.5.2): the inscribed circle of a contact's facet (centre I, radius R_c = area /
   semi-perimeter, eq. 3.17) and the circle of radius R_c/2 split the facet in three regions;
   contacts outside the inner circle (near the borders) are penalised.
@@ -27,8 +27,10 @@ def l1_quality(wrenches: np.ndarray) -> float:
 
 
 def linf_quality(wrenches: np.ndarray, contacts: int = 3) -> float:
-    """L-infinity measure: the hull of the sums of one primitive wrench per contact."""
+    """L-infinity measure (each normal force at most 1): the hull of the Minkowski sum of the
+    contacts' wrench sets conv({0} U W_i): sums of one primitive wrench, or none, per contact."""
     per = np.asarray(wrenches).reshape(contacts, -1, 6)
+    per = np.concatenate([np.zeros((contacts, 1, 6)), per], 1)
     sums = per[0]
     for w in per[1:]:
         sums = (sums[:, None, :] + w[None, :, :]).reshape(-1, 6)

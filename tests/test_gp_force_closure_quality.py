@@ -1,0 +1,89 @@
+"""gP's filters and measures on cases checkable by hand, and Li's test against the general one."""
+import numpy as np
+import pytest
+import trimesh
+from scipy.spatial.transform import Rotation
+
+from gp_node.force_closure import hull_force_closure, li_force_closure, primitive_wrenches
+from gp_node.quality import PENALTY, facet_penalty, l1_quality
+
+MU = 0.5
+
+
+def box_contacts(x=0.0, half_width=0.02):
+    """Gripper-like contacts across a box along X at abscissa x: two on +y, one on -y."""
+    pts = np.array([[x + 0.01, half_width, 0], [x - 0.01, half_width, 0], [x, -half_width, 0]])
+    nrm = np.array([[0, -1.0, 0], [0, -1.0, 0], [0, 1.0, 0]])
+    return pts, nrm
+
+
+def test_antipodal_box_grasp_is_force_closure_and_one_face_is_not():
+    pts, nrm = box_contacts()
+    assert li_force_closure(pts[None], nrm[None], MU)[0]
+    assert hull_force_closure(pts[None], nrm[None], MU)[0]
+    same_face = np.array([[0.01, 0.02, 0], [-0.01, 0.02, 0], [0, 0.02, 0.01]])
+    down = np.tile([0, -1.0, 0], (3, 1))
+    assert not li_force_closure(same_face[None], down[None], MU)[0]
+    assert not hull_force_closure(same_face[None], down[None], MU)[0]
+
+
+def test_no_friction_no_force_closure_and_collinear_contacts_fail():
+    pts, nrm = box_contacts()
+    assert not li_force_closure(pts[None], nrm[None], 0.0)[0]
+    line = np.array([[0, 0.02, 0], [0, 0, 0.0], [0, -0.02, 0]])
+    assert not li_force_closure(line[None], nrm[None], MU)[0]
+
+
+def test_li_agrees_with_the_general_test_on_random_contacts():
+    """Inscribed m-edge pyramids are inside the cone, circumscribed ones contain it: the general
+    test with the first implies Li's exact test, which implies the general test with the second."""
+    rng = np.random.default_rng(7)
+    n, m = 10_000, 6
+    pts = rng.normal(size=(n, 3, 3))
+    pts /= np.linalg.norm(pts, axis=2, keepdims=True)
+    nrm = -pts + 0.3 * rng.normal(size=(n, 3, 3))
+    nrm /= np.linalg.norm(nrm, axis=2, keepdims=True)
+    li = li_force_closure(pts, nrm, MU)
+    inner = hull_force_closure(pts, nrm, MU, m)
+    outer = hull_force_closure(pts, nrm, MU / np.cos(np.pi / m), m)
+    assert 0.1 < li.mean() < 0.6                      # both verdicts are well represented
+    assert not (inner & ~li).any()
+    assert not (li & ~outer).any()
+    assert (li == inner).mean() > 0.95
+
+
+def l1(pts, nrm, center, radius, mu=MU):
+    return l1_quality(primitive_wrenches(pts[None], nrm[None], center, radius, mu)[0])
+
+
+def test_quality_is_invariant_to_scaling_and_rotating_the_object():
+    pts, nrm = box_contacts(0.004)
+    center, radius = np.zeros(3), 0.06
+    q = l1(pts, nrm, center, radius)
+    assert q > 0
+    rot = Rotation.from_euler("xyz", [0.3, -1.1, 2.0]).as_matrix()
+    shift = np.array([0.4, -0.2, 0.9])
+    for scale in (0.5, 3.0):
+        moved = scale * pts @ rot.T + shift
+        assert l1(moved, nrm @ rot.T, scale * center @ rot.T + shift, scale * radius) == pytest.approx(q, rel=1e-9)
+
+
+def test_quality_is_higher_near_the_mass_centre_of_a_long_box():
+    radius = np.hypot(0.15, 0.02)   # a 30 cm long box, 4 cm wide, mass centre at the origin
+    centre = l1(*box_contacts(0.0), np.zeros(3), radius)
+    end = l1(*box_contacts(0.13), np.zeros(3), radius)
+    assert centre > end > 0
+
+
+def test_a_contact_near_a_facet_border_is_penalised():
+    box = trimesh.creation.box((0.2, 0.2, 0.2))
+    face = 0
+    tri = box.vertices[box.faces[face]]
+    a, b, c = (np.linalg.norm(tri[1] - tri[2]), np.linalg.norm(tri[2] - tri[0]),
+               np.linalg.norm(tri[0] - tri[1]))
+    incentre = (a * tri[0] + b * tri[1] + c * tri[2]) / (a + b + c)
+    near_corner = 0.9 * tri[0] + 0.05 * tri[1] + 0.05 * tri[2]
+    factors = facet_penalty(box, np.array([incentre, near_corner]), np.array([[face], [face]]))
+    assert factors[0] == PENALTY[0] and factors[1] == PENALTY[2]
+    # facets smaller than the fingertip are not penalised
+    assert facet_penalty(box, near_corner[None], np.array([[face]]), min_radius=1.0)[0] == 1.0
