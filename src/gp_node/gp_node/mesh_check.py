@@ -2,7 +2,7 @@
 
 A mesh that is not watertight is repaired when trimesh can (merging duplicate vertices, fixing
 winding and normals, filling small holes); the reply then says it was repaired. A scanned mesh
-left with a few defective edges (at most 0.1%, as some YCB models) is accepted with a note: its
+left with a few defective edges (at most 0.1%, or 12, as some YCB models) is accepted with a note: its
 volume integrals are then approximate. Anything more open, or without volume, is refused: mass
 properties (thesis 3.2.2) need a closed surface.
 """
@@ -13,6 +13,7 @@ import trimesh
 
 
 MAX_DEFECTS = 1e-3  # fraction of edges that may stay open (a few seams of a scanned mesh)
+MIN_DEFECTS = 12    # ... or this many, whatever the mesh size
 
 
 class MeshError(ValueError):
@@ -46,7 +47,7 @@ def checked_mesh(vertices, faces) -> tuple[trimesh.Trimesh, str]:
         else:
             bad = len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)) + \
                 len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=3))
-            if bad > MAX_DEFECTS * len(mesh.edges_unique):
+            if bad > max(MAX_DEFECTS * len(mesh.edges_unique), MIN_DEFECTS):
                 raise MeshError("gp::not_watertight", f"the mesh has {bad} open or non-manifold "
                                 f"edges of {len(mesh.edges_unique)} and could not be repaired")
             notes.append(f"repaired partly: {bad} open or non-manifold edges of "

@@ -24,7 +24,7 @@ from .frames import grasp_frames
 from .inertia import Inertia, inertia
 from .quality import facet_penalty, l1_quality, linf_quality
 from .raycast import Caster
-from .reach import HandChecker, base_placements, reach
+from .reach import HandChecker, arm_frames, base_placements, reach
 
 BARRETT_SPREADS = (0.0, np.pi / 2)
 
@@ -87,17 +87,6 @@ def candidates(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, 
                                for f in ("frames", "points", "normals", "faces", "fingers", "valid")))
 
 
-def quality_of(obj: ObjectModel, c, k: int, mu: float, m: int = 8):
-    """(quality, L1, penalty) of candidate k: Ferrari-Canny L1 x the facet-border penalty."""
-    from .gripper3 import R_F
-
-    w = primitive_wrenches(c.points[k:k + 1], c.normals[k:k + 1], obj.inertia.center,
-                           obj.inertia.radius, mu, m)[0]
-    l1 = l1_quality(w)
-    penalty = float(facet_penalty(obj.mesh, c.points[k:k + 1], c.faces[k:k + 1], min_radius=R_F)[0])
-    return l1 * penalty, l1, penalty
-
-
 def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free_hand=False,
          seed: int = 0, collect: int = 20, friction: float = 0.5, time_budget: float = 0.0,
          start=None, m: int = 8) -> tuple[list[Grasp], Counts]:
@@ -125,6 +114,7 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
         scene = Scene(robot, list(obstacles) + [("object", obj.mesh.vertices, obj.mesh.faces, pose)], skip)
         rng = np.random.default_rng(seed)
         bases = base_placements((pose @ np.append(obj.inertia.center, 1))[:3], rng, start=start)
+        to_arm = arm_frames(robot, bases)
         data = scene.data()
     found, t_coll, t_reach, t_qual = [], 0.0, 0.0, 0.0
     for k in range(counts.force_closure):
@@ -140,28 +130,39 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
         q = None
         if scene is not None:
             tb = time.perf_counter()
-            q = reach(robot, scene, frame, c.fingers[k], bases, data=data)
+            q = reach(robot, scene, frame, c.fingers[k], bases, data=data, to_arm=to_arm)
             t_reach += time.perf_counter() - tb
             if q is None:
                 continue
         counts.reachable += 1
-        tq = time.perf_counter()
-        found.append(_grasp(obj, pose, c, k, friction, m, q))
-        t_qual += time.perf_counter() - tq
+        found.append((k, q))
         if len(found) >= max(1, collect):
             break
+    tq = time.perf_counter()
+    found = _grasps(obj, pose, c, found, friction, m)
+    t_qual = time.perf_counter() - tq
     found.sort(key=lambda g: -g.quality)  # stable: equal qualities keep the generation order
     counts.seconds = {"generate": t1 - t0, "force_closure": t2 - t1, "quality": t_qual,
                       "collision": t_coll, "reach": t_reach, "total": time.perf_counter() - t0}
     return found, counts
 
 
-def _grasp(obj, pose, c, k, mu, m, q) -> Grasp:
+def _grasps(obj, pose, c, found, mu, m) -> list[Grasp]:
+    """The collected candidates as grasps in the world, with their quality (L1 x penalty)."""
+    if not found:
+        return []
+    from .gripper3 import R_F
+
+    idx = np.array([k for k, _ in found])
+    w = primitive_wrenches(c.points[idx], c.normals[idx], obj.inertia.center, obj.inertia.radius, mu, m)
+    l1 = np.array([l1_quality(x) for x in w])
+    penalty = facet_penalty(obj.mesh, c.points[idx], c.faces[idx], min_radius=R_F)
     rot = pose[:3, :3]
-    quality, l1, penalty = quality_of(obj, c, k, mu, m)
-    return Grasp(frame=pose @ c.frames[k], contacts=(rot @ c.points[k].T).T + pose[:3, 3],
-                 normals=(rot @ c.normals[k].T).T, faces=c.faces[k], fingers=c.fingers[k],
-                 quality=quality, quality_l1=l1, penalty=penalty, configuration=q)
+    return [Grasp(frame=pose @ c.frames[k], contacts=(rot @ c.points[k].T).T + pose[:3, 3],
+                  normals=(rot @ c.normals[k].T).T, faces=c.faces[k], fingers=c.fingers[k],
+                  quality=float(l1[i] * penalty[i]), quality_l1=float(l1[i]), penalty=float(penalty[i]),
+                  configuration=q)
+            for i, (k, q) in enumerate(found)]
 
 
 def with_linf(obj: ObjectModel, pose, grasp: Grasp, mu: float, m: int = 8) -> Grasp:

@@ -65,7 +65,7 @@ class HandChecker:
         return True
 
 
-def base_placements(center_world: np.ndarray, rng: np.random.Generator, count: int = 48,
+def base_placements(center_world: np.ndarray, rng: np.random.Generator, count: int = 32,
                     start=None) -> np.ndarray:
     """(count, 3) base poses (x, y, theta) putting the arm base in the grasp reachable zone.
 
@@ -87,23 +87,31 @@ def base_placements(center_world: np.ndarray, rng: np.random.Generator, count: i
     return poses
 
 
+def arm_frames(robot, base_poses: np.ndarray) -> np.ndarray:
+    """(K, 4, 4) world -> arm base transforms of the base placements (computed once per plan)."""
+    c, s = np.cos(base_poses[:, 2]), np.sin(base_poses[:, 2])
+    world_base = np.repeat(np.eye(4)[None], len(base_poses), 0)
+    world_base[:, 0, 0], world_base[:, 0, 1], world_base[:, 1, 0], world_base[:, 1, 1] = c, -s, s, c
+    world_base[:, :2, 3] = base_poses[:, :2]
+    return np.linalg.inv(world_base @ robot.base_to_arm)
+
+
 def reach(robot, scene, tool_world: np.ndarray, fingers: np.ndarray, base_poses: np.ndarray,
-          seed_arm=None, data=None):
-    """A collision-free whole-robot configuration holding the tool at `tool_world`, or None."""
-    seed_arm = robot.neutral()[robot.arm_idx] if seed_arm is None else seed_arm
-    flange = np.linalg.inv(robot.flange_to_tool)
-    targets = np.array([np.linalg.inv(robot.base_pose(b) @ robot.base_to_arm) @ tool_world @ flange
-                        for b in base_poses])
+          seed_arm=None, data=None, to_arm=None):
+    """A collision-free whole-robot configuration holding the tool at `tool_world`, or None.
+
+    The PA10's analytic IK is solved for every base placement at once; the solutions are then
+    checked for collision in the order of the placements."""
     from imap_robots import pa10_ik
 
-    arms = pa10_ik.solve(targets, seed_arm)
+    seed_arm = robot.neutral()[robot.arm_idx] if seed_arm is None else seed_arm
+    to_arm = arm_frames(robot, base_poses) if to_arm is None else to_arm
+    arms = pa10_ik.solve(to_arm @ (tool_world @ np.linalg.inv(robot.flange_to_tool)), seed_arm)
     data = data or scene.data()
     q = robot.neutral()
     q[robot.finger_idx] = finger_joints(robot, fingers)
-    for base, arm in zip(base_poses, arms):
-        if np.isnan(arm).any():
-            continue
-        q[robot.base_idx], q[robot.arm_idx] = base, arm
+    for k in np.flatnonzero(~np.isnan(arms).any(1)):
+        q[robot.base_idx], q[robot.arm_idx] = base_poses[k], arms[k]
         if scene.free(q, data):
             return q.copy()
     return None
