@@ -1,9 +1,13 @@
 """Contact points of the Jido gripper: two fingers, three semi-spherical fingertips (Alg. 9).
 
 In a grasp frame (X closing, Z approach, the grasp plane X-Y), finger A carries two fingertips at
-y = +-R/2 and closes along -X, finger B one fingertip at y = 0 closing along +X. Each fingertip's
-path is a ray from the open position towards the object; its first hit is the contact point P_i
-and P'_i = P_i + R_f n_i the fingertip centre on the offset surface. The frame is then relocated
+y = +-R/2 and closes along -X, finger B one fingertip at y = 0 closing along +X. Each fingertip is
+a sphere of radius R_f swept from the open position towards the object; where it first touches is
+the contact point P_i, and its centre then, P'_i, lies on the surface offset by R_f (the thesis'
+offset facets). The sweep is cast as a bundle of rays across the sphere's section: a ray at
+distance d from the centre line hitting at t puts the centre at t - sqrt(R_f^2 - d^2); the
+earliest one wins, so edges and corners are met as a real fingertip meets them, and the contact
+normal is (P'_i - P_i) / R_f. The frame is then relocated
 (eq. 3.7-3.8): X along the line from P'_3 to the middle of P'_1 P'_2, Y along P'_1 - P'_2, and the
 origin midway (the thesis' new origin). All candidates at once.
 """
@@ -38,30 +42,59 @@ class Contacts:
                         self.fingers[mask], self.valid[mask])
 
 
+BUNDLE = 6          # rays around the centre ray of each fingertip sweep
+BUNDLE_RADIUS = 0.75  # their distance from the centre line, x R_f
+
+
+def sweep(caster, origins, dirs, side_a, side_b):
+    """First touch of spheres of radius R_F moving from `origins` along unit `dirs` (M rays).
+
+    side_a, side_b: unit vectors spanning the plane across the motion. Returns (hit, contact
+    points, sphere centres at contact, faces)."""
+    m = len(origins)
+    phi = 2 * np.pi * np.arange(BUNDLE) / BUNDLE
+    lateral = [np.zeros((m, 3))] + [BUNDLE_RADIUS * R_F * (np.cos(a) * side_a + np.sin(a) * side_b)
+                                    for a in phi]
+    back = np.array([0.0] + [np.sqrt(1 - BUNDLE_RADIUS**2) * R_F] * BUNDLE)
+    back[0] = R_F
+    k = len(lateral)
+    hit, pts, faces, dist = caster.first(np.concatenate([origins + d for d in lateral]),
+                                         np.tile(dirs, (k, 1)))
+    hit, pts = hit.reshape(k, m), pts.reshape(k, m, 3)
+    faces, dist = faces.reshape(k, m), dist.reshape(k, m)
+    travel = np.where(hit, dist - back[:, None], np.inf)
+    best = travel.argmin(0)
+    cols = np.arange(m)
+    ok = np.isfinite(travel[best, cols])
+    centres = origins + np.where(ok, travel[best, cols], 0.0)[:, None] * dirs
+    return ok, pts[best, cols], centres, faces[best, cols]
+
+
 def contacts(caster, frames: np.ndarray) -> Contacts:
     n = len(frames)
     rot, org = frames[:, :3, :3], frames[:, :3, 3]
-    x, y = rot[:, :, 0], rot[:, :, 1]
+    x, y, z = rot[:, :, 0], rot[:, :, 1], rot[:, :, 2]
     start = OPEN + R_F
     origins = np.concatenate([org + start * x + R / 2 * y,      # finger A, tip 1
                               org + start * x - R / 2 * y,      # finger A, tip 2
                               org - start * x])                 # finger B
     dirs = np.concatenate([-x, -x, x])
-    hit, pts, faces, dist = caster.first(origins, dirs)
+    hit, pts, centres, faces = sweep(caster, origins, dirs, np.tile(y, (3, 1)), np.tile(z, (3, 1)))
     hit = hit.reshape(3, n).T
     pts = pts.reshape(3, n, 3).transpose(1, 0, 2)
+    tips = centres.reshape(3, n, 3).transpose(1, 0, 2)
     faces = faces.reshape(3, n).T
     valid = hit.all(1)
-    normals = np.zeros((n, 3, 3))
-    normals[valid] = caster.normals[faces[valid]]
-    # an entry hit faces the ray: a ray starting inside the object (too wide) hits from within
-    facing = np.einsum("nkj,knj->nk", normals, dirs.reshape(3, n, 3)) < 0
+    # a sweep starting inside the object (too wide for the opening) meets a facet from within
+    facing = np.zeros((n, 3), dtype=bool)
+    facing[valid] = np.einsum("nkj,knj->nk", caster.normals[faces[valid]],
+                              dirs.reshape(3, n, 3)[:, valid]) < 0
     valid &= facing.all(1)
-    tips = pts + R_F * normals
-    mid = (tips[:, 0] + tips[:, 1]) / 2
-    axis = mid - tips[:, 2]
-    width = np.linalg.norm(axis, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
+        normals = (tips - pts) / R_F                                # outward, at the contact
+        mid = (tips[:, 0] + tips[:, 1]) / 2
+        axis = mid - tips[:, 2]
+        width = np.linalg.norm(axis, axis=1)
         new_x = axis / width[:, None]
         across = tips[:, 0] - tips[:, 1]
         across -= np.einsum("ij,ij->i", across, new_x)[:, None] * new_x
@@ -76,4 +109,4 @@ def contacts(caster, frames: np.ndarray) -> Contacts:
     out[:, :3, 0], out[:, :3, 1], out[:, :3, 2] = new_x, new_y, new_z
     out[:, :3, 3] = (mid + tips[:, 2]) / 2
     fingers = np.stack([half, half], 1)
-    return Contacts(out, pts, -normals, np.where(hit, faces, -1), fingers, valid)
+    return Contacts(out, pts, -np.nan_to_num(normals), np.where(hit, faces, -1), fingers, valid)
