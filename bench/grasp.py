@@ -7,6 +7,7 @@ cube stand on a table in front of the robot; gP plans the whole-robot best grasp
 arm IK, collision of the whole robot) collecting 20 grasps as Alg. 7. Per object: median over runs
 of the planning time (the object model's mass properties, ray-casting and collision structures
 are built once per mesh and reported apart), the grasps found, the best quality, the facets.
+"hand": a grasp exists for the hand alone (no table, no robot): the object fits the end effector.
 Then the filter and quality throughputs. Medians, one core, this machine.
 """
 from __future__ import annotations
@@ -61,27 +62,33 @@ def run_object(robot, mesh, runs, obstacles):
         times.append(time.perf_counter() - t)
     fits = obj.extents.min() <= OPENING
     best = grasps[0].quality if grasps else 0.0
+    hand, _ = plan(robot, obj, np.eye(4), free_hand=True)   # the hand alone, no table
     return dict(time=float(np.median(times)), build=build, grasps=len(grasps), quality=best,
-                facets=len(checked.faces), fits=bool(fits), found=bool(grasps)), ""
+                facets=len(checked.faces), fits=bool(fits), found=bool(grasps),
+                hand=bool(hand)), ""
 
 
 def table_for(label, rows):
     print(f"\n{label}")
-    print(f"{'object':<28}{'facets':>7}{'time ms':>9}{'build ms':>9}{'grasps':>7}{'quality':>9}{'fits':>6}")
+    print(f"{'object':<28}{'facets':>7}{'time ms':>9}{'build ms':>9}{'grasps':>7}{'quality':>9}"
+          f"{'fits':>6}{'hand':>6}")
     for name, r, why in rows:
         if r is None:
             print(f"{name:<28}{'refused: ' + why:>40}")
             continue
         print(f"{name:<28}{r['facets']:>7}{1e3 * r['time']:>9.1f}{1e3 * r['build']:>9.1f}"
-              f"{r['grasps']:>7}{r['quality']:>9.3f}{'yes' if r['fits'] else 'no':>6}")
+              f"{r['grasps']:>7}{r['quality']:>9.3f}{'yes' if r['fits'] else 'no':>6}"
+              f"{'yes' if r['hand'] else 'no':>6}")
     ok = [r for _, r, _ in rows if r]
     fit = [r for r in ok if r["fits"]]
     found = [r for r in ok if r["found"]]
     print(f"-> median time {1e3 * np.median([r['time'] for r in ok]):.1f} ms "
           f"(found: {1e3 * np.median([r['time'] for r in found]):.1f} ms), "
           f"median grasps {np.median([r['grasps'] for r in ok]):.0f}, "
-          f"grasp found for {sum(r['found'] for r in fit)}/{len(fit)} objects that fit the opening "
-          f"({100 * np.mean([r['found'] for r in fit]):.1f}%), {len(rows) - len(ok)} refused")
+          f"whole robot on the table: grasp found for {sum(r['found'] for r in fit)}/{len(fit)} objects "
+          f"that fit the opening ({100 * np.mean([r['found'] for r in fit]):.1f}%); hand alone: "
+          f"{sum(r['hand'] for r in fit)}/{len(fit)} ({100 * np.mean([r['hand'] for r in fit]):.1f}%); "
+          f"{len(rows) - len(ok)} meshes refused")
 
 
 def throughput():

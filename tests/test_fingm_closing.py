@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from fingm_node import closing
+from imap_robots import fingertip_placement as closing
 from imap_robots import load
 from imap_robots import params as P
 

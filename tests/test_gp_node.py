@@ -46,8 +46,11 @@ def test_plan_grasp_for_the_whole_robot(gp_graph, client):
     assert len(g.contacts) == 3 and len(g.normals) == 3
     robot = load("gripper3")
     assert list(g.configuration.name) == list(robot.names)
-    tool = robot.frame_pose(np.array(g.configuration.position), "tool")
+    q = np.array(g.configuration.position)
+    tool = robot.frame_pose(q, "tool")
     np.testing.assert_allclose(tool, mesh_msg.pose_matrix(g.grasp_frame), atol=1e-5)
+    fingers = q[robot.finger_idx]   # closed until contact (thesis 3.6): 3.4 cm radius + 1 cm tip
+    assert np.all(fingers < 0.05) and np.all(fingers > 0.034)
     c = reply.counts
     assert c.generated >= c.within_stroke >= c.force_closure >= c.collision_free >= c.reachable > 0
     assert "approximate" in reply.detail          # the YCB can has a few open edges: said so

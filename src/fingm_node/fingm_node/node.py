@@ -25,7 +25,7 @@ from imap_interfaces.msg import FingerContact, FingmState, Objects
 from imap_interfaces.srv import Close, Goto, Open
 from imap_robots import joint_state, load, mesh_msg
 
-from . import closing
+from imap_robots import fingertip_placement as closing
 
 
 def init(m):

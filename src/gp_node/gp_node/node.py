@@ -23,7 +23,7 @@ from trajectory_msgs.msg import JointTrajectory
 from genom import ETHER, Activity, BadInput, Component, GenomError, Input, Poster, Task
 from imap_interfaces.msg import Grasp, GraspCounts, Objects
 from imap_interfaces.srv import PlanGrasp, PlanGraspSet
-from imap_robots import joint_state, load, mesh_msg
+from imap_robots import fingertip_placement, joint_state, load, mesh_msg
 from imap_robots import params as P
 
 from .mesh_check import MeshError, checked_mesh
@@ -140,6 +140,10 @@ def _search(a, collect):
 def plan_grasp(a):
     robot, model, pose, grasps, mu = _search(a, a.req.max_grasps or SET_SIZE)
     best = with_linf(model, pose, grasps[0], mu)
+    if best.configuration is not None:  # thesis 3.6: the fingers closed until contact
+        q, _ = fingertip_placement.close(robot, best.configuration, model.mesh.vertices,
+                                         model.mesh.faces, pose)
+        best.configuration = q
     a.rep.grasp = grasp_msg(robot, a.req.object_id, best, a.req.free_hand)
     a.write("grasp", a.rep.grasp)
     return ETHER

@@ -16,8 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from imap_robots import collision
-from imap_robots import params as P
+from . import collision
+from . import params as P
 
 TOLERANCE = 1e-4  # m (gripper) or rad (Barrett): how close to the surface a finger stops
 
