@@ -63,3 +63,16 @@ def nearest(robot, data, geom_ids, obj, obj_tf):
 
 def pin_to_coal(se3: pin.SE3) -> coal.Transform3s:
     return coal.Transform3s(se3.rotation, se3.translation)
+
+
+def colliding_pairs(model, model_data, geom, geom_data, q, stop_at_first: bool = True):
+    """Names of the colliding geometry pairs of a pinocchio geometry model at configuration q."""
+    pin.computeCollisions(model, model_data, geom, geom_data, np.asarray(q, dtype=float), stop_at_first)
+    out = []
+    for k, res in enumerate(geom_data.collisionResults):
+        if res.isCollision():
+            pair = geom.collisionPairs[k]
+            out.append((geom.geometryObjects[pair.first].name, geom.geometryObjects[pair.second].name))
+            if stop_at_first:
+                break
+    return out

@@ -120,18 +120,10 @@ class Robot:
 
     def collisions(self, q, data: RobotData | None = None, stop_at_first: bool = True):
         """Self-collisions of configuration q: list of (link a, link b) in collision."""
+        from .collision import colliding_pairs
+
         data = data or self.data()
-        pin.computeCollisions(self.model, data.model, self.geom, data.geom,
-                              np.asarray(q, dtype=float), stop_at_first)
-        out = []
-        for k, res in enumerate(data.geom.collisionResults):
-            if res.isCollision():
-                pair = self.geom.collisionPairs[k]
-                out.append((self.geom.geometryObjects[pair.first].name,
-                            self.geom.geometryObjects[pair.second].name))
-                if stop_at_first:
-                    break
-        return out
+        return colliding_pairs(self.model, data.model, self.geom, data.geom, q, stop_at_first)
 
     def random_configuration(self, rng: np.random.Generator, base_box: float = 2.0) -> np.ndarray:
         lo, hi = self.lower.copy(), self.upper.copy()

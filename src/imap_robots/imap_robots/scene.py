@@ -38,17 +38,7 @@ class Scene:
     def collisions(self, q, data=None, stop_at_first: bool = True):
         """(robot geometry, other geometry) names of the colliding pairs at configuration q."""
         mdata, gdata = data or self.data()
-        pin.computeCollisions(self.robot.model, mdata, self.geom, gdata, np.asarray(q, float),
-                              stop_at_first)
-        out = []
-        for k, res in enumerate(gdata.collisionResults):
-            if res.isCollision():
-                p = self.geom.collisionPairs[k]
-                out.append((self.geom.geometryObjects[p.first].name,
-                            self.geom.geometryObjects[p.second].name))
-                if stop_at_first:
-                    break
-        return out
+        return collision.colliding_pairs(self.robot.model, mdata, self.geom, gdata, q, stop_at_first)
 
     def free(self, q, data=None) -> bool:
         return not self.collisions(q, data)
