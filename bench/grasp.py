@@ -130,7 +130,10 @@ def main():
         r, why = run_object(robot, mesh, args.runs, obstacles)
         full.append((name, r, why))
         if len(mesh.faces) > 1000:
-            small = mesh.simplify_quadric_decimation(face_count=800)
+            try:   # simplify the repaired mesh: decimating a mesh with open seams opens it more
+                small = checked_mesh(mesh.vertices, mesh.faces)[0].simplify_quadric_decimation(face_count=800)
+            except MeshError:
+                small = mesh.simplify_quadric_decimation(face_count=800)
             r, why = run_object(robot, small, args.runs, obstacles)
             simple.append((name + " (800)", r, why))
     table_for(f"{args.end_effector}, simplified meshes (500-1,000 facets), median of {args.runs} runs", simple)

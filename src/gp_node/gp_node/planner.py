@@ -106,12 +106,14 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
     counts.force_closure = len(c.valid)
     t2 = time.perf_counter()
     pose = np.asarray(object_pose, float)
+    shapes = [(name, collision.mesh_bvh(v, f), p) for name, v, f, p in obstacles]  # built once
     hand = HandChecker(robot, [(obj.bvh, collision.transform(pose))] +
-                       [(collision.mesh_bvh(v, f), collision.transform(p)) for _, v, f, p in obstacles])
+                       [(shape, collision.transform(p)) for _, shape, p in shapes])
     scene = None
     if not free_hand and counts.force_closure:
         skip = {"object": list(robot.finger_names)}
-        scene = Scene(robot, list(obstacles) + [("object", obj.mesh.vertices, obj.mesh.faces, pose)], skip)
+        scene = Scene(robot, [(n, g, None, p) for n, g, p in shapes] + [("object", obj.bvh, None, pose)],
+                      skip)
         rng = np.random.default_rng(seed)
         bases = base_placements((pose @ np.append(obj.inertia.center, 1))[:3], rng, start=start)
         to_arm = arm_frames(robot, bases)

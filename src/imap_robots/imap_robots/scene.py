@@ -15,16 +15,17 @@ from . import collision
 
 class Scene:
     def __init__(self, robot, obstacles=(), skip=None):
-        """obstacles: (name, vertices, faces, 4x4 pose); skip: {name: robot joint names whose
-        geometries never count against that obstacle}."""
+        """obstacles: (name, vertices, faces, 4x4 pose), or (name, coal geometry, None, pose) for a
+        geometry built already; skip: {name: robot joint names whose geometries never count
+        against that obstacle}."""
         self.robot = robot
         self.geom = robot.geom.copy()
         robot_ids = range(len(robot.geom.geometryObjects))
         self.obstacle_ids = {}
         skip = skip or {}
         for name, v, f, pose in obstacles:
-            obj = pin.GeometryObject(f"obstacle:{name}", 0, 0, pin.SE3(np.asarray(pose, float)),
-                                     collision.mesh_bvh(v, f))
+            shape = v if f is None else collision.mesh_bvh(v, f)
+            obj = pin.GeometryObject(f"obstacle:{name}", 0, 0, pin.SE3(np.asarray(pose, float)), shape)
             gid = self.geom.addGeometryObject(obj)
             self.obstacle_ids[name] = gid
             skipped = {robot.model.getJointId(j) for j in skip.get(name, ())}
