@@ -14,6 +14,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import trimesh
 
 from imap_robots import collision
 from imap_robots.scene import Scene
@@ -119,7 +120,10 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
         to_arm = arm_frames(robot, bases)
         data = scene.data()
     found, t_coll, t_reach, t_qual = [], 0.0, 0.0, 0.0
-    for k in range(counts.force_closure):
+    ta = time.perf_counter()
+    clear = palm_clear(robot, hand, obj, pose, c.frames, obstacles)
+    t_coll += time.perf_counter() - ta
+    for k in np.flatnonzero(clear):
         if time_budget and time.perf_counter() - t0 > time_budget:
             break
         ta = time.perf_counter()
@@ -147,6 +151,19 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
     counts.seconds = {"generate": t1 - t0, "force_closure": t2 - t1, "quality": t_qual,
                       "collision": t_coll, "reach": t_reach, "total": time.perf_counter() - t0}
     return found, counts
+
+
+def palm_clear(robot, hand, obj, pose, frames, obstacles) -> np.ndarray:
+    """Cheap first pass of the collision filter, over all candidates at once: the palm's centre
+    must not be inside the object or an obstacle (embree point-in-mesh tests)."""
+    palm = hand.placements(robot.open_fingers())[0][:, 3]          # palm centre, tool frame
+    centres = np.einsum("ij,njk,k->ni", pose, frames, palm)[:, :3]
+    inside = obj.caster.mesh.contains((np.linalg.inv(pose) @ np.c_[centres, np.ones(len(centres))].T).T[:, :3])
+    for _, v, f, p in obstacles:
+        mesh = trimesh.Trimesh(v, f, process=False)
+        local = (np.linalg.inv(p) @ np.c_[centres, np.ones(len(centres))].T).T[:, :3]
+        inside |= mesh.contains(local)
+    return ~inside
 
 
 def _grasps(obj, pose, c, found, mu, m) -> list[Grasp]:
