@@ -7,7 +7,7 @@ import time
 import pytest
 from std_msgs.msg import Float64
 
-from helpers import ClientNode, Graph
+from helpers import Graph
 from imap_interfaces.msg import GenomState
 from imap_interfaces.srv import AbortActivity, GetValue, Kill, SetValue, Wait
 

@@ -16,7 +16,6 @@ simulated counterpart of Jido's tactile fingertips); qarm's robot then moves its
 """
 from __future__ import annotations
 
-import numpy as np
 from geometry_msgs.msg import Point, Vector3
 from sensor_msgs.msg import JointState
 

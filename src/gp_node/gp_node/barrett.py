@@ -70,7 +70,7 @@ def standoff_frames(frames: np.ndarray, obj) -> np.ndarray:
 
 def contacts(caster, frames: np.ndarray, robot, spread: float = 0.0) -> Contacts:
     curves, thetas = fingertip_curves(robot, float(spread))
-    n, npts = len(frames), curves.shape[1]
+    n = len(frames)
     rot, org = frames[:, :3, :3], frames[:, :3, 3]
     world = np.einsum("nij,fpkj->nfpki", rot, curves) + org[:, None, None, None, :]  # (n,3,P,S,3)
     start, chord = world[..., :-1, :], np.diff(world, axis=-2)
