@@ -25,7 +25,7 @@ from .frames import grasp_frames
 from .inertia import Inertia, inertia
 from .quality import facet_penalty, l1_quality, linf_quality
 from .raycast import Caster
-from .reach import HandChecker, arm_frames, base_placements, reach
+from .reach import HandChecker, arm_frames, base_placements, clear_bases, reach
 
 BARRETT_SPREADS = (0.0, np.pi / 2)
 
@@ -116,9 +116,10 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
         scene = Scene(robot, [(n, g, None, p) for n, g, p in shapes] + [("object", obj.bvh, None, pose)],
                       skip)
         rng = np.random.default_rng(seed)
-        bases = base_placements((pose @ np.append(obj.inertia.center, 1))[:3], rng, start=start)
-        to_arm = arm_frames(robot, bases)
         data = scene.data()
+        bases = base_placements((pose @ np.append(obj.inertia.center, 1))[:3], rng, start=start)
+        bases = clear_bases(robot, scene, bases, data)
+        to_arm = arm_frames(robot, bases)
     found, t_coll, t_reach, t_qual = [], 0.0, 0.0, 0.0
     ta = time.perf_counter()
     clear = palm_clear(robot, hand, obj, pose, c.frames, obstacles)

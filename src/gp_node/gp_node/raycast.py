@@ -15,20 +15,17 @@ class Caster:
         self.normals = np.asarray(mesh.face_normals)
 
     def first(self, origins, directions):
-        """(hit mask, points, face ids, distances) of the first hit of each ray."""
+        """(hit mask, points, face ids, distances) of the first hit of each ray (unit directions).
+
+        Embree is asked for the hit distances too (trimesh's intersects_first returns only the
+        triangle), so the hit points cost one multiply-add."""
         origins = np.asarray(origins, float).reshape(-1, 3)
         directions = np.asarray(directions, float).reshape(-1, 3)
-        faces = self._embree.intersects_first(origins, directions)
+        wrap = self._embree._scene
+        out = wrap.scene.run(((origins - wrap.origin) * wrap.scale).astype(np.float32),
+                             directions.astype(np.float32), output=1)
+        faces = np.asarray(out["primID"]).astype(np.int64)
         hit = faces >= 0
-        points = np.full(origins.shape, np.nan)
-        dist = np.full(len(origins), np.inf)
-        if hit.any():
-            # the hit point on the hit triangle's plane along each ray (exact for a triangle)
-            f = faces[hit]
-            v0 = self.mesh.vertices[self.mesh.faces[f, 0]]
-            n = self.normals[f]
-            d = directions[hit]
-            t = np.einsum("ij,ij->i", v0 - origins[hit], n) / np.einsum("ij,ij->i", d, n)
-            dist[hit] = t
-            points[hit] = origins[hit] + t[:, None] * d
+        dist = np.where(hit, np.asarray(out["tfar"], float) / wrap.scale, np.inf)
+        points = np.where(hit[:, None], origins + np.where(hit, dist, 0.0)[:, None] * directions, np.nan)
         return hit, points, faces, dist

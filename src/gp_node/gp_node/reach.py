@@ -87,6 +87,20 @@ def base_placements(center_world: np.ndarray, rng: np.random.Generator, count: i
     return poses
 
 
+def clear_bases(robot, scene, base_poses: np.ndarray, data=None) -> np.ndarray:
+    """The base placements whose platform is free of the obstacles and the object (once per plan:
+    no grasp can make a colliding platform free)."""
+    data = data or scene.data()
+    q = robot.neutral()
+    keep = []
+    for k, base in enumerate(base_poses):
+        q[robot.base_idx] = base
+        pairs = scene.collisions(q, data, stop_at_first=False)
+        if not any(a.startswith("base_link") or b.startswith("base_link") for a, b in pairs):
+            keep.append(k)
+    return base_poses[keep]
+
+
 def arm_frames(robot, base_poses: np.ndarray) -> np.ndarray:
     """(K, 4, 4) world -> arm base transforms of the base placements (computed once per plan)."""
     c, s = np.cos(base_poses[:, 2]), np.sin(base_poses[:, 2])
