@@ -46,3 +46,11 @@ def from_msg(robot, msg: JointState, base=None) -> np.ndarray:
         raise ValueError(f"{len(msg.name)} names but {len(msg.position)} positions")
     q[indices(robot, list(msg.name))] = msg.position
     return q
+
+
+def limit_violations(robot, idx, positions, tol: float = 1e-9) -> str:
+    """'' if every position is within its joint's limits, else which ones are not."""
+    pos = np.asarray(positions, dtype=float)
+    out = (pos < robot.lower[idx] - tol) | (pos > robot.upper[idx] + tol)
+    return "; ".join(f"{robot.names[i]}={p:.4g} not in [{robot.lower[i]:.4g}, {robot.upper[i]:.4g}]"
+                     for i, p in zip(np.asarray(idx)[out], pos[out]))

@@ -83,12 +83,9 @@ def _target(c, names, positions):
     pos = np.asarray(positions, dtype=float)
     if len(pos) != len(idx):
         raise BadInput(f"{len(idx)} joint names but {len(pos)} positions")
-    lo, hi = robot.lower[idx], robot.upper[idx]
-    out = (pos < lo - 1e-9) | (pos > hi + 1e-9)
-    if out.any():
-        bad = [f"{robot.names[i]}={p:.4g} not in [{robot.lower[i]:.4g}, {robot.upper[i]:.4g}]"
-               for i, p in zip(idx[out], pos[out])]
-        raise GenomError("qarm::joint_limit", "; ".join(bad))
+    bad = joint_state.limit_violations(robot, idx, pos)
+    if bad:
+        raise GenomError("qarm::joint_limit", bad)
     return idx, pos
 
 

@@ -47,12 +47,9 @@ def check(c):
     for k, p in enumerate(path.points):
         if len(p.positions) != len(idx):
             raise BadInput(f"point {k}: {len(p.positions)} positions for {len(idx)} joints")
-        pos = np.asarray(p.positions)
-        out = (pos < robot.lower[idx] - 1e-9) | (pos > robot.upper[idx] + 1e-9)
-        if out.any():
-            j = int(np.flatnonzero(out)[0])
-            raise GenomError("xarm::joint_limit", f"point {k}: {path.joint_names[j]}={pos[j]:.4g} "
-                             f"outside [{robot.lower[idx][j]:.4g}, {robot.upper[idx][j]:.4g}]")
+        bad = joint_state.limit_violations(robot, idx, p.positions)
+        if bad:
+            raise GenomError("xarm::joint_limit", f"point {k}: {bad}")
 
 
 def to_trajectory(robot, p) -> JointTrajectory:
