@@ -9,6 +9,10 @@
       activity plan_grasp (GP_op)     { throws unknown_object, not_watertight, degenerate_mesh,
                                         no_grasp, unreachable };
       activity plan_grasp_set (SG_op) { same };
+      activity plan_path (PP_op)      { throws unknown_object, unknown_planner, start_in_collision,
+                                        goal_in_collision, no_path };
+      activity stable_placements (SP_op) { throws unknown_object, unknown_support, no_placement };
+      activity check_compatibility (CT_op) { throws unknown_object, incompatible };
 """
 from __future__ import annotations
 
@@ -21,20 +25,27 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from genom import ETHER, Activity, BadInput, Component, GenomError, Input, Poster, Task
-from imap_interfaces.msg import Grasp, GraspCounts, Objects
-from imap_interfaces.srv import PlanGrasp, PlanGraspSet
+from imap_interfaces.msg import Grasp, GraspCounts, Objects, Placement
+from imap_interfaces.srv import CheckCompatibility, PlanGrasp, PlanGraspSet, PlanPath, StablePlacements
 from imap_robots import fingertip_placement, joint_state, load, mesh_msg
 from imap_robots import params as P
+from imap_robots.scene import Scene
+from imap_robots.tool_line import offset_configuration
 
+from . import path_planning, placements, world
+from .compatibility import placing_configuration
 from .mesh_check import MeshError, checked_mesh
 from .planner import ObjectModel, plan, with_linf
+
+APPROACH = 0.08   # m: straight pre-grasp approach along the tool's Z (plan_approach)
+LIFT = 0.05       # m: transfer paths lift the object this much first, lower it last
 
 DEFAULT_FRICTION = 0.5
 SET_SIZE = 20
 
 
 def init(m):
-    return SimpleNamespace(models={}, notes={})
+    return SimpleNamespace(models={}, notes={}, planners=world.Planners())
 
 
 def check(c):
@@ -45,9 +56,6 @@ def check(c):
         raise BadInput("friction and time_budget must be >= 0")
     if not r.object_id and not r.mesh.triangles:
         raise BadInput("no object: give object_id or a mesh")
-    if getattr(r, "plan_approach", False):
-        raise GenomError("gp::not_implemented", "plan_approach needs the path planner (PP_op, "
-                         "/gp/plan_path), which is not there yet")
 
 
 def _model(ids, vertices, faces):
@@ -139,13 +147,211 @@ def _search(a, collect):
 
 def plan_grasp(a):
     robot, model, pose, grasps, mu = _search(a, a.req.max_grasps or SET_SIZE)
-    best = with_linf(model, pose, grasps[0], mu)
+    best = grasps[0]
+    if a.req.plan_approach and not a.req.free_hand:  # the best grasp with an approach path
+        best, a.rep.approach = _approach(a, robot, grasps)
+        a.write("path", a.rep.approach)
+    best = with_linf(model, pose, best, mu)
     if best.configuration is not None:  # thesis 3.6: the fingers closed until contact
         q, _ = fingertip_placement.close(robot, best.configuration, model.mesh.vertices,
                                          model.mesh.faces, pose)
         best.configuration = q
     a.rep.grasp = grasp_msg(robot, a.req.object_id, best, a.req.free_hand)
     a.write("grasp", a.rep.grasp)
+    return ETHER
+
+
+def _approach(a, robot, grasps):
+    """The first ranked grasp with a collision-free path from the current configuration to it,
+    ending with a straight approach along the tool's Z."""
+    start = _current(a, robot)
+    objs = world.objects(a.read("objects"), a.req.obstacles)
+    if not a.req.object_id:
+        objs["object"] = world.WorldObject(_inline_model(a.req.mesh, a.req.pose))
+    errors = []
+    for g in grasps[:5]:
+        goal = g.configuration.copy()
+        goal[robot.finger_idx] = start[robot.finger_idx]
+        planner = a.ids.planners.get(robot, objs, start, goal, fingers=start[robot.finger_idx])
+        pre = offset_configuration(robot, goal, -APPROACH * g.frame[:3, 2])
+        try:
+            res = path_planning.plan_with_ends(planner, start, goal, goal_end=pre, time_budget=2.0)
+        except path_planning.PathError as e:
+            errors.append(e.name)
+            continue
+        return g, path_msg(robot, res.path)
+    raise GenomError("gp::no_path", f"no approach path to the {min(5, len(grasps))} best grasps: {errors}")
+
+
+def _inline_model(mesh, pose):
+    from imap_interfaces.msg import ObjectModel as ObjectModelMsg
+
+    return ObjectModelMsg(id="object", mesh=mesh, pose=pose)
+
+
+def _current(a, robot, msg=None):
+    """The robot's configuration: `msg`'s joints over the current state (/qarm/state)."""
+    state = a.read("state")
+    q = robot.neutral()
+    if state is not None:
+        try:
+            q = joint_state.from_msg(robot, state)
+        except ValueError:
+            pass
+    if msg is not None and msg.name:
+        try:
+            q = joint_state.from_msg(robot, msg, q)
+        except ValueError as e:
+            raise BadInput(str(e)) from None
+    return q
+
+
+def path_msg(robot, path) -> JointTrajectory:
+    from trajectory_msgs.msg import JointTrajectoryPoint
+
+    return JointTrajectory(joint_names=list(robot.names),
+                           points=[JointTrajectoryPoint(positions=[float(x) for x in q]) for q in path])
+
+
+def check_path(c):
+    r = c.req
+    if r.end_effector not in ("", *P.END_EFFECTORS):
+        raise BadInput(f"unknown end effector {r.end_effector!r} (one of {', '.join(P.END_EFFECTORS)})")
+    if r.planner not in ("", *path_planning.PLANNERS):
+        raise GenomError("gp::unknown_planner", f"{r.planner!r} (one of {', '.join(path_planning.PLANNERS)})")
+    if min(r.time_budget, r.depart, r.approach, r.lift) < 0:
+        raise BadInput("time_budget, depart, approach and lift must be >= 0")
+    if not r.goal.name:
+        raise BadInput("no goal configuration")
+    if len(r.goal.name) != len(r.goal.position) or len(r.start.name) != len(r.start.position):
+        raise BadInput("joint names and positions differ in length")
+
+
+def plan_path(a):
+    r = a.req
+    robot = load(r.end_effector or "gripper3")
+    start = _current(a, robot, r.start if r.start.name else None)
+    goal = joint_state.from_msg(robot, r.goal, start) if r.goal.name else start
+    for name, q in (("start", start), ("goal", goal)):
+        bad = joint_state.limit_violations(robot, np.arange(len(q)), q)
+        if bad:
+            raise BadInput(f"{name} out of the joint limits: {bad}")
+    objs = world.objects(a.read("objects"), r.obstacles)
+    fingers = start[robot.finger_idx]
+    in_tool, ends = None, None
+    if r.holding:
+        if r.holding not in objs:
+            raise GenomError("gp::unknown_object", f"no object {r.holding!r} (known: {sorted(objs)})")
+        in_tool = np.linalg.inv(robot.frame_pose(start, "tool")) @ objs[r.holding].pose
+        ends = a.ids.planners.get(robot, {k: o for k, o in objs.items() if k != r.holding}, start, goal,
+                                  fingers=fingers).checker
+    planner = a.ids.planners.get(robot, objs, start, goal, r.holding, in_tool, fingers)
+    up = np.array([0.0, 0.0, r.lift or (LIFT if r.holding else 0.0)])
+    start_end = goal_end = None
+    if r.depart:
+        start_end = offset_configuration(robot, start, -r.depart * robot.frame_pose(start, "tool")[:3, 2])
+    elif up[2]:
+        start_end = offset_configuration(robot, start, up)
+    if r.approach:
+        goal_end = offset_configuration(robot, goal, -r.approach * robot.frame_pose(goal, "tool")[:3, 2])
+    elif up[2]:
+        goal_end = offset_configuration(robot, goal, up)
+    try:
+        res = path_planning.plan_with_ends(planner, start, goal, start_end, goal_end, ends,
+                                           planner=r.planner or "rrt_connect",
+                                           time_budget=r.time_budget or 5.0, seed=r.seed)
+    except path_planning.PathError as e:
+        raise GenomError(e.name, e.detail) from None
+    a.rep.path = path_msg(robot, res.path)
+    a.rep.planner, a.rep.seconds, a.rep.states = res.planner, res.seconds, len(res.path)
+    a.rep.resolution, a.rep.length, a.rep.base_moves = res.resolution, res.length, res.base_moves
+    a.write("path", a.rep.path)
+    return ETHER
+
+
+def _object(a, object_id, inline_mesh=None):
+    objs = world.objects(a.read("objects"))
+    if object_id:
+        if object_id not in objs:
+            raise GenomError("gp::unknown_object", f"no object {object_id!r} (known: {sorted(objs)})")
+        o = objs[object_id]
+        v, f = o.vertices, o.faces
+    else:
+        v, f = mesh_msg.to_arrays(inline_mesh)
+    model, _ = _model(a.ids, v, f)
+    return objs, model
+
+
+def stable_placements(a):
+    r = a.req
+    if not r.object_id and not r.mesh.triangles:
+        raise BadInput("no object: give object_id or a mesh")
+    objs, model = _object(a, r.object_id, r.mesh)
+    support = objs.get(r.support_id)
+    if support is None:
+        raise GenomError("gp::unknown_support", f"no support {r.support_id!r} (known: "
+                         f"{sorted(k for k, o in objs.items() if o.fixed)})")
+    top, polygon = placements.support_top(support.world_vertices())
+    xy = (r.near.x, r.near.y) if (r.near.x or r.near.y) else tuple(polygon.mean(0))
+    others = [(k, o.vertices, o.faces, o.pose) for k, o in objs.items() if k not in (r.object_id, r.support_id)]
+    clear = _obstacle_check(others)
+    out = []
+    for p in placements.stable_placements(model.mesh, model.inertia.center):
+        pose = placements.placement_pose(model.mesh, p, top, xy, r.yaw)
+        hull = model.mesh.convex_hull.vertices @ pose[:3, :3].T + pose[:3, 3]
+        foot = hull[hull[:, 2] < top + 1e-4, :2]
+        if not placements.inside_polygon(foot, polygon) or not clear(model, pose):
+            continue
+        out.append(Placement(object_id=r.object_id, support_id=r.support_id, pose=mesh_msg.matrix_pose(pose),
+                             face=p.face, margin=p.margin))
+        if r.max_placements and len(out) >= r.max_placements:
+            break
+    if not out:
+        raise GenomError("gp::no_placement", f"no stable placement of {r.object_id or 'the object'} on "
+                         f"{r.support_id} at ({xy[0]:.3f}, {xy[1]:.3f})")
+    a.rep.placements = out
+    return ETHER
+
+
+def _obstacle_check(others):
+    """f(model, pose) -> True if the object at pose is free of the other objects (coal)."""
+    import coal
+
+    from imap_robots import collision
+
+    geoms = [(collision.mesh_bvh(v, f), collision.transform(p)) for _, v, f, p in others]
+
+    def free(model, pose):
+        tf = collision.transform(pose)
+        for g, gtf in geoms:
+            if coal.collide(model.bvh, tf, g, gtf, coal.CollisionRequest(), coal.CollisionResult()):
+                return False
+        return True
+    return free
+
+
+def check_compatibility(a):
+    r = a.req
+    robot = load(r.grasp.end_effector or "gripper3")
+    objs, model = _object(a, r.object_id)
+    held = objs[r.object_id]
+    if not r.grasp.configuration.name:
+        raise BadInput("the grasp has no robot configuration (plan it with free_hand false)")
+    q_grasp = joint_state.from_msg(robot, r.grasp.configuration)
+    grasp_in_object = np.linalg.inv(held.pose) @ mesh_msg.pose_matrix(r.grasp.grasp_frame)
+    target = mesh_msg.pose_matrix(r.target)
+    in_tool = np.linalg.inv(grasp_in_object)
+    others = [(k, o.vertices, o.faces, o.pose) for k, o in objs.items() if k != r.object_id]
+    scene = Scene(robot, others, attached=(r.object_id, held.vertices, held.faces, in_tool))
+    state = a.read("state")
+    start_base = _current(a, robot)[robot.base_idx] if state is not None else None
+    q, tool = placing_configuration(robot, scene, grasp_in_object, target, q_grasp[robot.finger_idx],
+                                    seed=r.seed, start_base=start_base)
+    a.rep.tool_frame = mesh_msg.matrix_pose(tool)
+    if q is None:
+        raise GenomError("gp::incompatible", f"no collision-free robot configuration holds "
+                         f"{r.object_id} with this grasp at the target")
+    a.rep.configuration = joint_state.to_msg(robot, q)
     return ETHER
 
 
@@ -170,6 +376,16 @@ component = Component(
         Activity("plan_grasp_set", PlanGraspSet, task="planner", validate=check,
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_grasp", "unreachable"],
                  codels={"start": plan_grasp_set}),
+        Activity("plan_path", PlanPath, task="planner", validate=check_path,
+                 throws=["unknown_object", "unknown_planner", "start_in_collision", "goal_in_collision",
+                         "no_path"],
+                 codels={"start": plan_path}),
+        Activity("stable_placements", StablePlacements, task="planner",
+                 throws=["unknown_object", "unknown_support", "no_placement"],
+                 codels={"start": stable_placements}),
+        Activity("check_compatibility", CheckCompatibility, task="planner",
+                 throws=["unknown_object", "incompatible"],
+                 codels={"start": check_compatibility}),
     ],
 )
 

@@ -3,7 +3,9 @@ through pinocchio's computeCollisions. Built once per scene; each query gets its
 
 The robot is shared and immutable; the scene keeps its own copy of the geometry model with the
 obstacles attached to the universe and the robot-obstacle pairs added. Pairs can be left out per
-obstacle (e.g. the fingertips and the object they grasp).
+obstacle (e.g. the fingertips and the object they grasp). A held object can be attached to the
+tool (the grasp as a kinematic constraint, thesis 2.3.1): it moves with the hand, and counts against
+the obstacles and the rest of the robot but not against the hand holding it.
 """
 from __future__ import annotations
 
@@ -14,15 +16,28 @@ from . import collision
 
 
 class Scene:
-    def __init__(self, robot, obstacles=(), skip=None):
+    def __init__(self, robot, obstacles=(), skip=None, attached=None):
         """obstacles: (name, vertices, faces, 4x4 pose), or (name, coal geometry, None, pose) for a
         geometry built already; skip: {name: robot joint names whose geometries never count
-        against that obstacle}."""
+        against that obstacle}; attached: (name, vertices, faces, 4x4 pose in the tool frame)."""
         self.robot = robot
         self.geom = robot.geom.copy()
-        robot_ids = range(len(robot.geom.geometryObjects))
+        robot_ids = list(range(len(robot.geom.geometryObjects)))
         self.obstacle_ids = {}
         skip = skip or {}
+        self.attached_id = None
+        if attached is not None:
+            name, v, f, in_tool = attached
+            frame = robot.model.frames[robot.tool_frame]
+            placement = frame.placement * pin.SE3(np.asarray(in_tool, float))
+            obj = pin.GeometryObject(f"held:{name}", frame.parentJoint, robot.tool_frame, placement,
+                                     collision.mesh_bvh(v, f))
+            self.attached_id = self.geom.addGeometryObject(obj)
+            hand = {robot.model.getJointId(j) for j in robot.finger_names + ("j6",)}
+            for rid in robot_ids:
+                if robot.geom.geometryObjects[rid].parentJoint not in hand:
+                    self.geom.addCollisionPair(pin.CollisionPair(rid, self.attached_id))
+            robot_ids.append(self.attached_id)
         for name, v, f, pose in obstacles:
             shape = v if f is None else collision.mesh_bvh(v, f)
             obj = pin.GeometryObject(f"obstacle:{name}", 0, 0, pin.SE3(np.asarray(pose, float)), shape)
@@ -30,7 +45,7 @@ class Scene:
             self.obstacle_ids[name] = gid
             skipped = {robot.model.getJointId(j) for j in skip.get(name, ())}
             for rid in robot_ids:
-                if robot.geom.geometryObjects[rid].parentJoint not in skipped:
+                if self.geom.geometryObjects[rid].parentJoint not in skipped:
                     self.geom.addCollisionPair(pin.CollisionPair(rid, gid))
 
     def data(self):

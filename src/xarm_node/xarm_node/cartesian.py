@@ -12,9 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
-
 from imap_robots.base import turn_drive_turn
+from imap_robots.tool_line import tool_line
 
 POS_STEP = 0.01   # m between interpolated tool poses
 ROT_STEP = 0.05   # rad
@@ -40,41 +39,16 @@ def base_segments(robot, qa, qb) -> tuple[list[Segment], np.ndarray]:
 
 
 def arm_segment(robot, qa, qb, data=None) -> Segment:
-    """Straight tool motion from qa to qb (same base pose)."""
-    data = data or robot.data()
-    ta, tb = robot.frame_pose(qa, "tool", data), robot.frame_pose(qb, "tool", data)
-    rots = Rotation.from_matrix(np.stack([ta[:3, :3], tb[:3, :3]]))
-    angle = (rots[0].inv() * rots[1]).magnitude()
-    n = int(max(1, np.ceil(np.linalg.norm(tb[:3, 3] - ta[:3, 3]) / POS_STEP), np.ceil(angle / ROT_STEP)))
-    if n == 1:
-        return Segment(np.stack([qa, qb]), "cartesian")
-    s = np.linspace(0.0, 1.0, n + 1)
-    poses = np.repeat(np.eye(4)[None], n + 1, 0)
-    poses[:, :3, :3] = Slerp([0.0, 1.0], rots)(s).as_matrix()
-    poses[:, :3, 3] = (1 - s)[:, None] * ta[:3, 3] + s[:, None] * tb[:3, 3]
-    waypoints = (1 - s)[:, None] * qa + s[:, None] * qb   # base fixed; fingers interpolate
-    arm = robot.arm_idx
-    from imap_robots import pa10_ik
-
-    world_to_arm = np.linalg.inv(robot.base_pose(qa[robot.base_idx]) @ robot.base_to_arm)
-    flanges = world_to_arm @ poses[1:-1] @ np.linalg.inv(robot.flange_to_tool)
-    sols = pa10_ik.solutions(flanges)            # (n-1, 8, 6)
-    prev = qa[arm]
-    for k in range(n - 1):
-        dist = np.abs(sols[k] - prev).max(1)
-        dist[np.isnan(dist)] = np.inf
-        j = int(dist.argmin())
-        if not np.isfinite(dist[j]) or dist[j] > MAX_JUMP:
-            return Segment(np.stack([qa, qb]), "joint")
-        prev = sols[k, j]
-        waypoints[k + 1, arm] = prev
-    if np.abs(qb[arm] - prev).max() > MAX_JUMP:
+    """Straight tool motion from qa to qb (same base pose), or joint interpolation if it can't."""
+    waypoints = tool_line(robot, qa, qb, POS_STEP, ROT_STEP, MAX_JUMP, data)
+    if waypoints is None:
         return Segment(np.stack([qa, qb]), "joint")
     return Segment(waypoints, "cartesian")
 
 
-def straight_path(robot, configs) -> list[Segment]:
-    """Segments of dense waypoints through every configuration of `configs` (K, nq)."""
+def straight_path(robot, configs, joint_space: bool = False) -> list[Segment]:
+    """Segments of dense waypoints through every configuration of `configs` (K, nq); with
+    `joint_space`, the arm goes straight in joint space (as gP's path planner checks motions)."""
     configs = np.asarray(configs, dtype=float)
     data = robot.data()
     segs = []
@@ -84,7 +58,7 @@ def straight_path(robot, configs) -> list[Segment]:
             legs, q = base_segments(robot, qa, qb)
             segs += legs
         if np.abs(qb - q).max() > 1e-12:
-            segs.append(arm_segment(robot, q, qb, data))
+            segs.append(Segment(np.stack([q, qb]), "joint") if joint_space else arm_segment(robot, q, qb, data))
     return segs
 
 

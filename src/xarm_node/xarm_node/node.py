@@ -4,7 +4,7 @@
       port in  sensor_msgs::JointState qarm/state;
       port out trajectory_msgs::JointTrajectory trajectory;
       task exec { period: 10 ms };
-      activity track_path(in path, in speed_scale, in dry_run) {
+      activity track_path(in path, in speed_scale, in dry_run, in joint_space) {
         codels start (plan), execute (qarm/track), wait, stop (qarm/stop);
         interrupts track_path; throws unknown_joint, joint_limit, no_robot_state,
         execution_failed };
@@ -76,7 +76,7 @@ def start(a):
         configs.append(q)
     if np.abs(configs[0] - current).max() > START_TOL:
         configs.insert(0, current)
-    p = plan(robot, np.array(configs), ids.vmax, ids.amax, a.req.speed_scale)
+    p = plan(robot, np.array(configs), ids.vmax, ids.amax, a.req.speed_scale, a.req.joint_space)
     a.rep.trajectory = to_trajectory(robot, p)
     a.rep.duration, a.rep.max_deviation = p.duration, p.max_deviation
     a.rep.cartesian_segments = p.cartesian_segments

@@ -22,10 +22,11 @@ class Plan:
         return float(self.times[-1])
 
 
-def plan(robot, configs, vmax, amax, speed_scale: float = 1.0) -> Plan:
-    """Time-optimal trajectory through `configs` (K, nq), tool in straight lines between them."""
+def plan(robot, configs, vmax, amax, speed_scale: float = 1.0, joint_space: bool = False) -> Plan:
+    """Time-optimal trajectory through `configs` (K, nq), tool in straight lines between them
+    (or the arm in joint space)."""
     scale = speed_scale or 1.0
-    segs = cartesian.straight_path(robot, configs)
+    segs = cartesian.straight_path(robot, configs, joint_space)
     if not segs:
         q = np.asarray(configs, float)[:1]
         return Plan(np.zeros(1), q, np.zeros_like(q), 0.0, 0, 0)

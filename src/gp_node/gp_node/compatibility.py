@@ -1,0 +1,39 @@
+"""CT_op: is a grasp compatible with a placement (thesis 2.1.8)?
+
+The grasp is fixed in the object's frame when the object is picked; placing the object at a target
+pose puts the grasp frame at target x (object -> grasp). The grasp and the placement are compatible
+when a collision-free whole-robot configuration holds the tool there: base placements sampled in
+the grasp reachable zone (reach.base_placements), the PA10's analytic IK batched over them, and the
+scene checked with the object attached to the hand (imap_robots.scene) a few millimetres above its
+support (it is released from there).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from imap_robots import pa10_ik
+
+from .reach import arm_frames, base_placements
+
+RELEASE_HEIGHT = 0.003   # m above the support when the hand opens
+
+
+def placing_configuration(robot, scene, grasp_in_object: np.ndarray, target: np.ndarray, fingers,
+                          seed: int = 0, start_base=None, count: int = 48):
+    """(configuration, tool frame) holding the object at `target` (4x4 world), or (None, tool).
+
+    `scene` carries the held object attached at the grasp; `fingers` are the finger joint values."""
+    tool = np.asarray(target, float) @ grasp_in_object
+    tool[2, 3] += RELEASE_HEIGHT
+    rng = np.random.default_rng(seed)
+    bases = base_placements(target[:3, 3], rng, count, start_base)
+    seed_arm = robot.neutral()[robot.arm_idx]
+    arms = pa10_ik.solve(arm_frames(robot, bases) @ (tool @ np.linalg.inv(robot.flange_to_tool)), seed_arm)
+    data = scene.data()
+    q = robot.neutral()
+    q[robot.finger_idx] = fingers
+    for k in np.flatnonzero(~np.isnan(arms).any(1)):
+        q[robot.base_idx], q[robot.arm_idx] = bases[k], arms[k]
+        if robot.within_limits(q)[0] and scene.free(q, data):
+            return q.copy(), tool
+    return None, tool

@@ -1,0 +1,270 @@
+"""PP_op: collision-free paths of the whole robot between two configurations (thesis 2.1.6, 5.3.4).
+
+Sampling-based planning with OMPL: RRTConnect (bidirectional RRT) by default, or PRM whose
+roadmap is kept per scene and reused by later queries (the thesis' PRM / visibility PRM; OMPL 2's
+Python bindings have no SPARS).
+
+The motion between two configurations (an edge) is the one the robot executes (xarm with
+`joint_space`, qarm): the differential-drive base turns, drives straight and turns with the arm as
+it was (it cannot slide sideways), then the arm moves in joint space. OMPL's state space is the
+arm's 6 joints (the base stays where it is: short motions near a table) or the base pose plus the
+arm (9 dimensions); a custom motion validator checks every edge as that base-then-arm motion, so
+the path OMPL returns, its shortcuts included, is what is executed. Fingers keep their start
+values. Validity is coal collision of the pinocchio geometry model (robot, obstacles, a held
+object: imap_robots.scene), at `resolution` along edges while planning and `dense_resolution`
+when the returned path is re-checked.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from ompl import base as ob
+from ompl import geometric as og
+from ompl import util as ou
+
+from imap_robots.base import turn_drive_turn, wrap
+
+RESOLUTION = 0.02        # rad (joints, heading) and m (base) between checked configurations
+DENSE_RESOLUTION = 0.005
+PLANNERS = ("rrt_connect", "prm")
+BASE_STILL = (1e-3, 1e-3)   # m, rad: a goal base this close to the start's is not a base motion
+ou.setLogLevel(ou.LOG_WARN)
+# OMPL 2 seeds its random generators once per process (it refuses a new seed once any exists):
+# a fresh process replays the same plans for the same sequence of requests.
+ou.RNG.setSeed(1)
+
+
+class PathError(Exception):
+    def __init__(self, name: str, detail: str):
+        super().__init__(f"{name}: {detail}")
+        self.name, self.detail = name, detail
+
+
+@dataclass
+class PathResult:
+    path: np.ndarray         # (K, nq) configurations, start first, goal last
+    planner: str
+    seconds: float
+    resolution: float
+    base_moves: bool
+
+    @property
+    def length(self) -> float:
+        return float(np.linalg.norm(np.diff(self.path, axis=0), axis=1).sum())
+
+
+def edge(robot, qa, qb, step: float = RESOLUTION) -> np.ndarray:
+    """(K, nq) configurations along the motion qa -> qb, qa excluded, qb included: base legs
+    (turn, drive, turn; arm as in qa), then the arm (and fingers) linearly in joint space."""
+    qa, qb = np.asarray(qa, float), np.asarray(qb, float)
+    b = robot.base_idx
+    out, q = [], qa
+    if np.abs(qb[b] - qa[b]).max() > 1e-9:
+        for pose in turn_drive_turn(qa[b], qb[b])[1:]:
+            nxt = q.copy()
+            nxt[b] = pose
+            out.append(_line(q, nxt, step))
+            q = nxt
+    if np.abs(qb - q).max() > 1e-12:
+        out.append(_line(q, qb, step))
+    return np.concatenate(out) if out else qb[None].copy()
+
+
+def _line(qa, qb, step):
+    n = max(1, int(np.ceil(np.abs(qb - qa).max() / step)))
+    s = np.arange(1, n + 1)[:, None] / n
+    return qa + s * (qb - qa)
+
+
+class Checker:
+    """State and motion validity of one scene, batched: the configurations of a motion are checked
+    in one call of pinocchio's broadphase (coal's dynamic AABB tree), in C++."""
+
+    def __init__(self, robot, scene):
+        import pinocchio as pin
+
+        self.robot, self.scene = robot, scene
+        self.pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(robot.model, scene.geom, 1)
+        self._check = pin.computeCollisionsInParallel
+        self.data = scene.data()
+        self.checks = 0
+
+    def all_free(self, configs) -> bool:
+        """Every configuration of (K, nq) `configs` is free (stops at the first collision)."""
+        configs = np.asarray(configs, float)
+        self.checks += len(configs)
+        return not self._check(1, self.pool, np.asfortranarray(configs.T), True, True).any()
+
+    def free(self, q) -> bool:
+        return self.all_free(np.asarray(q, float)[None])
+
+    def motion_free(self, qa, qb, step: float = RESOLUTION) -> bool:
+        return self.all_free(edge(self.robot, qa, qb, step))
+
+    def path_free(self, path, step: float = DENSE_RESOLUTION):
+        """None if every edge of the path is free at `step`, else (edge index, colliding pairs)."""
+        for k, (qa, qb) in enumerate(zip(path[:-1], path[1:])):
+            confs = edge(self.robot, qa, qb, step)
+            if not self.all_free(confs):
+                hit = next(q for q in confs if not self.free(q))
+                return k, self.scene.collisions(hit, self.data, stop_at_first=False)
+        return None
+
+    def colliding(self, q) -> str:
+        pairs = self.scene.collisions(q, self.data, stop_at_first=False)
+        return ", ".join(f"{a} - {b}" for a, b in pairs) or "(within coal's tolerance of contact)"
+
+
+class _Space:
+    """The OMPL space of a query: the arm's joints (base fixed) or base pose + arm joints."""
+
+    def __init__(self, robot, start, goal, move_base: bool, base_bounds):
+        self.robot, self.start = robot, np.asarray(start, float)
+        self.dims = np.concatenate([robot.base_idx, robot.arm_idx]) if move_base else robot.arm_idx
+        lo, hi = robot.lower[self.dims].copy(), robot.upper[self.dims].copy()
+        if move_base:
+            (lo[0], lo[1]), (hi[0], hi[1]) = base_bounds
+            lo[2], hi[2] = -np.pi, np.pi
+        self.space = ob.RealVectorStateSpace(len(self.dims))
+        bounds = ob.RealVectorBounds(len(self.dims))
+        for i, (a, b) in enumerate(zip(lo, hi)):
+            bounds.setLow(i, float(a))
+            bounds.setHigh(i, float(b))
+        self.space.setBounds(bounds)
+        self.heading = 2 if move_base else None
+
+    def q(self, state) -> np.ndarray:
+        q = self.start.copy()
+        q[self.dims] = [state[i] for i in range(len(self.dims))]
+        return q
+
+    def state(self, q):
+        s = self.space.allocState()
+        v = np.asarray(q, float)[self.dims].copy()
+        if self.heading is not None:
+            v[self.heading] = float(wrap(v[self.heading]))
+        for i, x in enumerate(v):
+            s[i] = float(x)
+        return s
+
+
+class PathPlanner:
+    """Plans in one scene; keeps PRM roadmaps of that scene for later queries."""
+
+    def __init__(self, robot, scene, base_bounds=((-5.0, -5.0), (5.0, 5.0))):
+        self.robot, self.checker = robot, Checker(robot, scene)
+        self.base_bounds = base_bounds
+        self.roadmaps = {}
+        self.timing = {}
+        self.step = RESOLUTION          # (move_base, fixed part of the start) -> (space, si, PRM)
+
+    def _setup(self, space):
+        si = ob.SpaceInformation(space.space)
+        si.setStateValidityChecker(lambda s: bool(self.checker.free(space.q(s))))
+        checker, planner = self.checker, self
+
+        class Motion(ob.MotionValidator):
+            def checkMotion(self, s1, s2, *last_valid):
+                return bool(checker.motion_free(space.q(s1), space.q(s2), planner.step))
+
+        motion = Motion(si)
+        si.setMotionValidator(motion)
+        si.setStateValidityCheckingResolution(0.01)
+        si.setup()
+        return si, motion
+
+    def plan(self, start, goal, planner: str = "rrt_connect", time_budget: float = 5.0,
+             seed: int = 0) -> PathResult:
+        t0 = time.perf_counter()
+        robot = self.robot
+        start, goal = np.asarray(start, float), np.asarray(goal, float).copy()
+        goal[robot.finger_idx] = start[robot.finger_idx]
+        if planner not in PLANNERS:
+            raise PathError("gp::unknown_planner", f"{planner!r} (one of {', '.join(PLANNERS)})")
+        for name, q in (("start", start), ("goal", goal)):
+            if not self.checker.free(q):
+                raise PathError(f"gp::{name}_in_collision", "colliding: " + self.checker.colliding(q))
+        db = np.abs(goal[robot.base_idx] - start[robot.base_idx])
+        move_base = bool(db[:2].max() > BASE_STILL[0] or abs(wrap(db[2])) > BASE_STILL[1])
+        attempts = [(move_base, RESOLUTION), (True, RESOLUTION)] if not move_base else [(True, RESOLUTION)]
+        attempts.append((True, DENSE_RESOLUTION))   # a collision between planning samples: finer
+        error = None
+        for k, (with_base, step) in enumerate(attempts):
+            self.step = step
+            left = time_budget - (time.perf_counter() - t0)
+            share = left if k == len(attempts) - 1 else left / 2
+            try:
+                if self.checker.motion_free(start, goal, step):
+                    path = np.stack([start, goal])
+                else:
+                    path = self._solve(start, goal, with_base, planner, share)
+            except PathError as e:
+                error = e
+                continue
+            bad = self.checker.path_free(path)
+            if bad is None:
+                moves = bool(np.abs(np.diff(path[:, robot.base_idx], axis=0)).max() > 1e-9)
+                return PathResult(path, planner, time.perf_counter() - t0, DENSE_RESOLUTION, moves)
+            error = PathError("gp::no_path", f"edge {bad[0]} collides at {DENSE_RESOLUTION} resolution "
+                              f"({bad[1]}); planned at {step}")
+        raise PathError("gp::no_path", f"{error.detail}; {time.perf_counter() - t0:.2f} s spent")
+
+    def _solve(self, start, goal, move_base, planner, budget):
+        t0 = time.perf_counter()
+        space = _Space(self.robot, start, goal, move_base, self.base_bounds)
+        if planner == "prm":
+            key = (move_base, self.step, tuple(np.round(np.delete(start, space.dims), 6)))
+            if key not in self.roadmaps:
+                si, motion = self._setup(space)
+                prm = og.PRM(si)
+                self.roadmaps[key] = (space, si, motion, prm)
+            space, si, motion, algo = self.roadmaps[key]
+            space.start = start
+            algo.clearQuery()
+        else:
+            si, motion = self._setup(space)
+            algo = og.RRTConnect(si)
+        pdef = ob.ProblemDefinition(si)
+        pdef.setStartAndGoalStates(space.state(start), space.state(goal))
+        algo.setProblemDefinition(pdef)
+        if planner != "prm" or algo.milestoneCount() == 0:
+            algo.setup()
+        status = algo.solve(max(0.01, budget))
+        if not pdef.hasExactSolution():
+            raise PathError("gp::no_path", f"{planner} ({'base and arm' if move_base else 'arm only'}): "
+                            f"no path in {time.perf_counter() - t0:.2f} s ({status})")
+        solution = pdef.getSolutionPath()
+        self.timing["solve"] = time.perf_counter() - t0
+        simplifier = og.PathSimplifier(si)   # shortcuts between vertices, through the motion validator
+        simplifier.reduceVertices(solution)
+        simplifier.collapseCloseVertices(solution)
+        self.timing["simplify"] = time.perf_counter() - t0 - self.timing["solve"]
+        path = np.stack([space.q(solution.getState(i)) for i in range(solution.getStateCount())])
+        path[0], path[-1] = start, goal   # exact ends (headings unwrapped as given)
+        return path
+
+
+def plan_with_ends(planner: PathPlanner, start, goal, start_end=None, goal_end=None, ends_checker=None,
+                   **kw) -> PathResult:
+    """A path start -> start_end ~> goal_end -> goal: the two end edges are straight motions (a
+    depart or lift, an approach or lowering) checked by `ends_checker` (e.g. without the held object
+    that rests on its support there), the middle is planned."""
+    ends_checker = ends_checker or planner.checker
+    a = start if start_end is None else start_end
+    b = goal if goal_end is None else goal_end
+    for name, (qa, qb) in (("start", (start, a)), ("goal", (b, goal))):
+        if qa is None or qb is None:
+            raise PathError("gp::no_path", f"the straight motion at the {name} is out of reach")
+        if not ends_checker.motion_free(qa, qb, DENSE_RESOLUTION):
+            hit = next(q for q in edge(planner.robot, qa, qb, DENSE_RESOLUTION) if not ends_checker.free(q))
+            raise PathError(f"gp::{name}_in_collision", f"the straight motion at the {name}: "
+                            + ends_checker.colliding(hit))
+    middle = planner.plan(a, b, **kw)
+    parts = [start[None]] if start_end is not None else []
+    parts.append(middle.path)
+    if goal_end is not None:
+        parts.append(goal[None])
+    middle.path = np.concatenate(parts)
+    return middle

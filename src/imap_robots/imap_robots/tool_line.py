@@ -1,0 +1,57 @@
+"""The tool in a straight line (thesis 5.2.3): configurations whose tool pose moves linearly in
+position and by slerp in orientation from qa's to qb's, the base still, each solved with the PA10's
+analytic IK nearest the previous solution. xarm executes segments this way; gP checks its straight
+pre-grasp approaches and lifts with the same configurations.
+"""
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation, Slerp
+
+from . import pa10_ik
+
+
+def tool_line(robot, qa, qb, pos_step: float = 0.01, rot_step: float = 0.05, max_jump: float = 0.25,
+              data=None):
+    """(n+1, nq) configurations from qa to qb (both included; same base pose), or None when the
+    line leaves the workspace or the IK would switch branch (a joint step above `max_jump`)."""
+    qa, qb = np.asarray(qa, float), np.asarray(qb, float)
+    data = data or robot.data()
+    ta, tb = robot.frame_pose(qa, "tool", data), robot.frame_pose(qb, "tool", data)
+    rots = Rotation.from_matrix(np.stack([ta[:3, :3], tb[:3, :3]]))
+    angle = (rots[0].inv() * rots[1]).magnitude()
+    n = int(max(1, np.ceil(np.linalg.norm(tb[:3, 3] - ta[:3, 3]) / pos_step), np.ceil(angle / rot_step)))
+    if n == 1:
+        return np.stack([qa, qb])
+    s = np.linspace(0.0, 1.0, n + 1)
+    poses = np.repeat(np.eye(4)[None], n + 1, 0)
+    poses[:, :3, :3] = Slerp([0.0, 1.0], rots)(s).as_matrix()
+    poses[:, :3, 3] = (1 - s)[:, None] * ta[:3, 3] + s[:, None] * tb[:3, 3]
+    waypoints = (1 - s)[:, None] * qa + s[:, None] * qb   # base fixed; fingers interpolate
+    arm = robot.arm_idx
+    world_to_arm = np.linalg.inv(robot.base_pose(qa[robot.base_idx]) @ robot.base_to_arm)
+    sols = pa10_ik.solutions(world_to_arm @ poses[1:-1] @ np.linalg.inv(robot.flange_to_tool))
+    prev = qa[arm]
+    for k in range(n - 1):
+        dist = np.abs(sols[k] - prev).max(1)
+        dist[np.isnan(dist)] = np.inf
+        j = int(dist.argmin())
+        if not np.isfinite(dist[j]) or dist[j] > max_jump:
+            return None
+        prev = sols[k, j]
+        waypoints[k + 1, arm] = prev
+    if np.abs(qb[arm] - prev).max() > max_jump:
+        return None
+    return waypoints
+
+
+def offset_configuration(robot, q, offset_world, seed_arm=None, data=None):
+    """The configuration (same base) whose tool is `q`'s translated by `offset_world` (3,), or None."""
+    tool = robot.frame_pose(q, "tool", data)
+    tool[:3, 3] += np.asarray(offset_world, float)
+    arm = robot.arm_ik(tool, q[robot.base_idx], q[robot.arm_idx] if seed_arm is None else seed_arm)[0]
+    if np.isnan(arm).any():
+        return None
+    out = np.asarray(q, float).copy()
+    out[robot.arm_idx] = arm
+    return out
