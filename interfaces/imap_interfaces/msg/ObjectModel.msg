@@ -10,3 +10,4 @@ float64[9] inertia                   # about the mass centre, row-major, object 
 geometry_msgs/Vector3[3] principal_axes   # object frame, by increasing moment
 float64[3] principal_moments
 bool fixed                           # part of the scene (table, shelf): never grasped
+bool support                         # fixed, and its upward faces are support surfaces (tables, shelves)

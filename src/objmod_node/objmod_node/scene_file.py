@@ -1,0 +1,281 @@
+"""Scene files: the world ObjMod starts from (thesis 2.1.1: "the initial state: the initial
+location of the object and robots"), as YAML. No ROS here: gP's benchmarks and tests call it.
+
+    robot: {end_effector: gripper3, base: [x, y, theta], arm: [j1, ..., j6]}   # arm optional
+    fixed:                       # furniture: obstacles, never grasped
+      - id: table
+        box: [sx, sy, sz]        # or source: a mesh file (relative to this file) / ycb:<name>,
+        xyz: [x, y, z]           #   or boxes: [{box: [..], xyz: [..]}, ...] (one part, a union)
+        rpy: [r, p, y]           # or yaw: y (radians); pose of the box centre / mesh frame
+        support: true            # its upward faces are support surfaces
+    objects:
+      - id: mug
+        source: ycb:025_mug      # or box: [sx, sy, sz]; optional scale, density (kg/m^3)
+        on: table                # rest it on a support: its lowest point on the support's top
+        xy: [dx, dy]             #   at dx, dy from the support's frame origin, in its frame
+        yaw: 0.0                 #   turned by yaw about the vertical
+        level: -1                #   which upward surface under it, bottom = 0 (default top)
+      - id: cube
+        box: [0.06, 0.06, 0.06]
+        xyz: [1.0, 0.0, 0.75]    # or a free pose: xyz + rpy
+
+Every mesh is loaded (YCB objects, files) so that resting heights are exact; the meshes are as
+read (ObjMod checks them and computes their mass properties when it loads the scene).
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+import trimesh
+import yaml
+from scipy.spatial.transform import Rotation
+
+from . import mesh_source
+from .errors import ObjmodError
+
+END_EFFECTORS = ("gripper3", "barrett")
+ARM_JOINTS = 6
+PART_KEYS = {"id", "box", "boxes", "source", "scale", "density", "xyz", "rpy", "yaw", "on", "xy",
+             "level", "support"}
+
+
+@dataclass(frozen=True)
+class Part:
+    """One object of a scene: its mesh (object frame, scaled) and its pose in the world."""
+
+    id: str
+    source: str
+    vertices: np.ndarray
+    faces: np.ndarray
+    pose: np.ndarray                # 4x4
+    fixed: bool = False
+    support: bool = False
+    density: float = 0.0            # 0: ObjMod's default
+
+
+@dataclass(frozen=True)
+class RobotStart:
+    end_effector: str = "gripper3"
+    base: tuple = (0.0, 0.0, 0.0)   # x, y, theta
+    arm: tuple | None = None        # j1..j6, None: the robot's neutral arm
+
+    def joints(self) -> tuple[list[str], list[float]]:
+        """(names, positions) of the start, as in /qarm/state."""
+        names = ["base_x", "base_y", "base_theta"]
+        values = list(self.base)
+        if self.arm is not None:
+            names += [f"j{i + 1}" for i in range(ARM_JOINTS)]
+            values += list(self.arm)
+        return names, [float(v) for v in values]
+
+
+@dataclass(frozen=True)
+class Scene:
+    path: str
+    objects: list[Part] = field(default_factory=list)    # fixed parts first, then movable ones
+    robot_start: RobotStart = RobotStart()
+
+    @property
+    def fixed(self) -> list[Part]:
+        return [p for p in self.objects if p.fixed]
+
+    @property
+    def movable(self) -> list[Part]:
+        return [p for p in self.objects if not p.fixed]
+
+    def part(self, id: str) -> Part:
+        for p in self.objects:
+            if p.id == id:
+                return p
+        raise KeyError(id)
+
+
+class _Yaml12Bools(yaml.SafeLoader):
+    """YAML with only true/false as booleans (YAML 1.2): `on: table` keeps its key "on"."""
+
+
+_Yaml12Bools.yaml_implicit_resolvers = {
+    k: [(tag, rx) for tag, rx in v if tag != "tag:yaml.org,2002:bool"]
+    for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_Yaml12Bools.add_implicit_resolver("tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"),
+                                   list("tTfF"))
+
+
+def bad(where: str, detail: str) -> ObjmodError:
+    return ObjmodError("objmod::bad_scene", f"{where}: {detail}")
+
+
+def load(path: str) -> Scene:
+    """Read a scene file; ObjmodError (objmod::unreadable_scene, objmod::bad_scene, or the
+    mesh's own exception) if it cannot be read."""
+    try:
+        with open(path) as f:
+            doc = yaml.load(f, Loader=_Yaml12Bools) or {}
+    except (OSError, yaml.YAMLError) as e:
+        raise ObjmodError("objmod::unreadable_scene", f"{path}: {e}") from None
+    if not isinstance(doc, dict) or set(doc) - {"robot", "fixed", "objects"}:
+        raise bad(path, "a scene is a mapping of robot, fixed, objects")
+    base_dir = os.path.dirname(os.path.abspath(path))
+    fixed = [_part(e, base_dir, f"{path}: fixed[{i}]", fixed=True, supports={})
+             for i, e in enumerate(doc.get("fixed") or [])]
+    supports = {p.id: p for p in fixed if p.support}
+    movable = [_part(e, base_dir, f"{path}: objects[{i}]", fixed=False, supports=supports)
+               for i, e in enumerate(doc.get("objects") or [])]
+    parts = fixed + movable
+    ids = [p.id for p in parts]
+    dup = sorted({i for i in ids if ids.count(i) > 1})
+    if dup:
+        raise bad(path, f"ids used twice: {dup}")
+    return Scene(path=os.path.abspath(path), objects=parts, robot_start=_robot(doc.get("robot"), path))
+
+
+def to_obstacles(scene: Scene) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]:
+    """The fixed parts as (id, vertices, faces, 4x4 pose): imap_robots.scene.Scene's obstacles."""
+    return [(p.id, p.vertices, p.faces, p.pose) for p in scene.fixed]
+
+
+def support_heights(part: Part, x: float, y: float) -> list[float]:
+    """Heights of the part's upward faces above world (x, y), bottom first ([] if none)."""
+    mesh = trimesh.Trimesh(part.vertices, part.faces, process=False)
+    mesh.apply_transform(part.pose)
+    top = float(mesh.bounds[1, 2]) + 1.0
+    locs, _, tri = mesh.ray.intersects_location([[x, y, top]], [[0.0, 0.0, -1.0]], multiple_hits=True)
+    if len(tri) == 0:
+        return []
+    z = np.sort(locs[mesh.face_normals[tri, 2] > 0.5, 2])
+    return [float(h) for i, h in enumerate(z) if i == 0 or h - z[i - 1] > 1e-6]
+
+
+def resting_pose(part_vertices, support: Part, xy, yaw: float = 0.0, level: int = -1) -> np.ndarray:
+    """Pose of an object put on `support` at xy (support frame) turned by yaw: its lowest point on
+    the chosen upward surface. ValueError if there is no surface there."""
+    s = support.pose
+    x, y = (s @ [float(xy[0]), float(xy[1]), 0.0, 1.0])[:2]
+    heights = support_heights(support, x, y)
+    if not heights:
+        raise ValueError(f"({xy[0]:g}, {xy[1]:g}) is not over {support.id!r}")
+    if not -len(heights) <= level < len(heights):
+        raise ValueError(f"{support.id!r} has {len(heights)} surface(s) there, no level {level}")
+    rot = Rotation.from_euler("z", math.atan2(s[1, 0], s[0, 0]) + yaw).as_matrix()
+    lowest = float((np.asarray(part_vertices, float) @ rot.T)[:, 2].min())
+    pose = np.eye(4)
+    pose[:3, :3] = rot
+    pose[:3, 3] = (x, y, heights[level] - lowest)
+    return pose
+
+
+# parsing -----------------------------------------------------------------------------------------
+def _numbers(where, key, value, n):
+    try:
+        out = [float(v) for v in value]
+    except (TypeError, ValueError):
+        out = []
+    if len(out) != n or not all(math.isfinite(v) for v in out):
+        raise bad(where, f"{key} must be {n} finite numbers, got {value!r}")
+    return out
+
+
+def _number(where, key, value):
+    return _numbers(where, key, [value], 1)[0]
+
+
+def _pose(e, where) -> np.ndarray:
+    if "rpy" in e and "yaw" in e:
+        raise bad(where, "give rpy or yaw, not both")
+    rpy = _numbers(where, "rpy", e["rpy"], 3) if "rpy" in e else [0.0, 0.0, _number(where, "yaw", e.get("yaw", 0.0))]
+    pose = np.eye(4)
+    pose[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix()
+    pose[:3, 3] = _numbers(where, "xyz", e.get("xyz", [0.0, 0.0, 0.0]), 3)
+    return pose
+
+
+def _boxes(e, where):
+    """A union of boxes (one watertight mesh): each {box: [sx, sy, sz], xyz: [..], rpy/yaw}."""
+    items = e["boxes"]
+    if not isinstance(items, list) or not items:
+        raise bad(where, "boxes must be a non-empty list of {box, xyz}")
+    meshes = []
+    for k, b in enumerate(items):
+        w = f"{where}.boxes[{k}]"
+        if not isinstance(b, dict) or "box" not in b or set(b) - {"box", "xyz", "rpy", "yaw"}:
+            raise bad(w, "each item is {box: [sx, sy, sz], xyz: [x, y, z], rpy or yaw}")
+        size = _numbers(w, "box", b["box"], 3)
+        if min(size) <= 0:
+            raise bad(w, f"box sizes must be > 0, got {size}")
+        meshes.append(trimesh.creation.box(extents=size, transform=_pose(b, w)))
+    mesh = meshes[0] if len(meshes) == 1 else trimesh.boolean.union(meshes, engine="manifold")
+    return np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
+
+
+def _mesh(e, base_dir, where):
+    given = [k for k in ("box", "boxes", "source") if k in e]
+    if len(given) != 1:
+        raise bad(where, "give exactly one of box, boxes, source")
+    if "box" in e:
+        size = _numbers(where, "box", e["box"], 3)
+        if min(size) <= 0:
+            raise bad(where, f"box sizes must be > 0, got {size}")
+        return "box:" + ",".join(f"{s:g}" for s in size), *mesh_source.box(size)
+    if "boxes" in e:
+        return "boxes", *_boxes(e, where)
+    source = str(e["source"])
+    try:
+        v, f = mesh_source.read(source, base_dir)
+    except ObjmodError as err:
+        raise ObjmodError(err.name, f"{where}: {err.detail}") from None
+    return source, v, f
+
+
+def _part(e, base_dir, where, fixed: bool, supports: dict) -> Part:
+    if not isinstance(e, dict) or not isinstance(e.get("id"), str) or not e["id"]:
+        raise bad(where, "each entry is a mapping with a non-empty id")
+    where = f"{where} ({e['id']})"
+    unknown = set(e) - PART_KEYS
+    if unknown:
+        raise bad(where, f"unknown key(s) {sorted(unknown)}; known: {sorted(PART_KEYS)}")
+    if fixed and ({"on", "xy", "level"} & set(e)):
+        raise bad(where, "fixed parts take a pose (xyz + rpy/yaw), not on/xy")
+    if not fixed and "support" in e:
+        raise bad(where, "only fixed parts are supports")
+    source, v, f = _mesh(e, base_dir, where)
+    scale = _number(where, "scale", e.get("scale", 1.0))
+    if scale <= 0:
+        raise bad(where, f"scale must be > 0, got {scale}")
+    v = v * scale
+    density = _number(where, "density", e.get("density", 0.0))
+    if "on" in e:
+        if {"xyz", "rpy"} & set(e):
+            raise bad(where, "on + xy + yaw places an object: no xyz/rpy with it")
+        if e["on"] not in supports:
+            raise bad(where, f"on: {e['on']!r} is not a support (supports: {sorted(supports)})")
+        xy = _numbers(where, "xy", e.get("xy", [0.0, 0.0]), 2)
+        yaw = _number(where, "yaw", e.get("yaw", 0.0))
+        level = e.get("level", -1)
+        if not isinstance(level, int):
+            raise bad(where, f"level must be an integer, got {level!r}")
+        try:
+            pose = resting_pose(v, supports[e["on"]], xy, yaw, level)
+        except ValueError as err:
+            raise bad(where, str(err)) from None
+    else:
+        pose = _pose(e, where)
+    return Part(id=e["id"], source=source, vertices=v, faces=f, pose=pose, fixed=fixed,
+                support=bool(e.get("support", False)), density=density)
+
+
+def _robot(r, path) -> RobotStart:
+    where = f"{path}: robot"
+    if r is None:
+        return RobotStart()
+    if not isinstance(r, dict) or set(r) - {"end_effector", "base", "arm"}:
+        raise bad(where, "robot is {end_effector, base: [x, y, theta], arm: [j1..j6]}")
+    ee = r.get("end_effector", "gripper3")
+    if ee not in END_EFFECTORS:
+        raise bad(where, f"unknown end effector {ee!r} (one of {', '.join(END_EFFECTORS)})")
+    base = tuple(_numbers(where, "base", r.get("base", [0.0, 0.0, 0.0]), 3))
+    arm = tuple(_numbers(where, "arm", r["arm"], ARM_JOINTS)) if "arm" in r else None
+    return RobotStart(end_effector=ee, base=base, arm=arm)
