@@ -4,3 +4,5 @@ modules:
   xarm: {package: xarm_node, executable: xarm_node, component: "xarm_node.node:component"}
   fingm: {package: fingm_node, executable: fingm_node, component: "fingm_node.node:component"}
   gp: {package: gp_node, executable: gp_node, component: "gp_node.node:component"}
+  objmod: {package: objmod_node, executable: objmod_node, component: "objmod_node.node:component",
+           parameters: {scene: scenes/kitchen.yaml}}

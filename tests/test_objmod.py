@@ -1,6 +1,7 @@
 """ObjMod: scene files (plain loader), the world model, and the module across processes."""
 import math
 import os
+import time
 import textwrap
 
 import numpy as np
@@ -116,3 +117,214 @@ def test_bad_scene_files_are_refused_with_a_named_exception(tmp_path, text, name
     with pytest.raises(ObjmodError) as err:
         scene_file.load(write_scene(tmp_path, text))
     assert err.value.name == name and words in err.value.detail
+
+
+# the world model (plain) --------------------------------------------------------------------------
+def box_model(id="cube", size=(0.06, 0.06, 0.06), pose=None, fixed=False):
+    from objmod_node import mesh_source, model
+
+    return model.build(id, "box", *mesh_source.box(size), pose=pose, density=1000.0, fixed=fixed)
+
+
+def translation(x, y, z):
+    m = np.eye(4)
+    m[:3, 3] = (x, y, z)
+    return m
+
+
+def test_mass_properties_of_a_box_are_the_analytic_ones():
+    m = box_model(size=(0.1, 0.2, 0.3))
+    mass = 1000.0 * 0.1 * 0.2 * 0.3
+    assert m.mass == pytest.approx(mass)
+    np.testing.assert_allclose(np.diag(m.inertia), mass / 12 * np.array([0.13, 0.1, 0.05]), rtol=1e-9)
+    np.testing.assert_allclose(m.moments, sorted(mass / 12 * np.array([0.13, 0.1, 0.05])), rtol=1e-9)
+    np.testing.assert_allclose(np.abs(m.axes[:, 0]), [0, 0, 1], atol=1e-9)  # smallest moment: long axis
+
+
+def test_attached_object_follows_the_tool_and_refusals_change_nothing():
+    from objmod_node.world import World
+
+    world = World()
+    world.load(box_model(pose=translation(1.0, 0.0, 0.75)))
+    world.load(box_model("table", (1, 1, 0.7), translation(1, 0, 0.35), fixed=True))
+    tool = translation(1.0, 0.0, 0.85)
+    offset = world.attach("cube", tool)
+    np.testing.assert_allclose(offset[:3, 3], [0, 0, -0.1])
+    turned = translation(0.5, 0.5, 1.0)
+    turned[:3, :3] = [[0, -1, 0], [1, 0, 0], [0, 0, 1]]
+    assert world.follow(turned) == ["cube"]
+    np.testing.assert_allclose(world.get("cube").pose, turned @ offset)
+    assert world.follow(turned) == []                  # not moved: nothing to republish
+    before = {k: v.pose.copy() for k, v in world.models.items()}
+    for call, name in [(lambda: world.set_pose("cube", np.eye(4)), "objmod::attached"),
+                       (lambda: world.load(box_model()), "objmod::attached"),
+                       (lambda: world.replace([]), "objmod::attached"),
+                       (lambda: world.attach("cube", tool), "objmod::attached"),
+                       (lambda: world.attach("table", tool), "objmod::fixed"),
+                       (lambda: world.detach("table"), "objmod::not_attached"),
+                       (lambda: world.set_pose("ghost", np.eye(4)), "objmod::unknown_object")]:
+        with pytest.raises(ObjmodError) as err:
+            call()
+        assert err.value.name == name
+    assert {k: v.pose.tolist() for k, v in world.models.items()} == {k: v.tolist() for k, v in before.items()}
+    np.testing.assert_allclose(world.detach("cube"), turned @ offset)
+    assert world.follow(np.eye(4)) == [] and world.attached == {}
+
+
+# the module, across processes (imap up graphs/objmod.yaml: the kitchen scene at start) -----------
+@pytest.fixture(scope="module")
+def objmod_graph():
+    from helpers import Graph
+
+    with Graph(os.path.join(ROOT, "graphs", "objmod.yaml")) as graph:
+        yield graph
+
+
+def poster(client, where=lambda m: True, timeout=10.0):
+    from imap_interfaces.msg import Objects
+
+    return client.latest(Objects, "/objmod/objects", timeout, where)
+
+
+def by_id(msg):
+    return {o.id: o for o in msg.objects}
+
+
+def pose_of(o):
+    from imap_robots import mesh_msg
+
+    return mesh_msg.pose_matrix(o.pose)
+
+
+def world_summary(msg):
+    return {o.id: np.round(pose_of(o), 9).tolist() for o in msg.objects}
+
+
+def reload_kitchen(client):
+    from imap_interfaces.srv import Detach, LoadScene
+
+    client.call(Detach, "/objmod/detach", id="mug")   # in case a test left it attached
+    reply = client.call(LoadScene, "/objmod/load_scene", path=KITCHEN)
+    assert reply.success, reply.detail
+    return reply
+
+
+def test_scene_at_start_reaches_a_late_subscriber_with_mass_properties(objmod_graph, client):
+    objects = by_id(poster(client))
+    assert {"living_table", "kitchen_table", "shelf", "mug"} <= set(objects)
+    table, mug = objects["living_table"], objects["mug"]
+    assert table.fixed and table.support and not mug.fixed and not mug.support
+    assert len(mug.mesh.triangles) > 16000 and mug.source == "ycb:025_mug"
+    assert 0.01 < mug.mass < 1.0 and mug.principal_moments[0] > 0
+    lowest = min(p.z for p in mug.mesh.vertices) + mug.pose.position.z
+    assert lowest == pytest.approx(0.72, abs=1e-5)
+    assert table.mass == pytest.approx(500 * 0.8 * 0.8 * 0.72)
+
+
+def test_load_object_and_set_pose_republish_the_world(objmod_graph, client, tmp_path):
+    from geometry_msgs.msg import Pose
+    from imap_interfaces.srv import LoadObject, SetObjectPose
+
+    reload_kitchen(client)
+    trimesh.creation.box(extents=(0.05, 0.05, 0.1)).export(str(tmp_path / "block.stl"))
+    pose = Pose()
+    pose.position.x, pose.position.z = 1.3, 0.77
+    reply = client.call(LoadObject, "/objmod/load_object", id="block", source=str(tmp_path / "block.stl"),
+                        pose=pose, density=1000.0)
+    assert reply.success, reply.detail
+    assert reply.object.mass == pytest.approx(1000 * 0.05 * 0.05 * 0.1)
+    objects = by_id(poster(client, lambda m: "block" in by_id(m)))
+    assert objects["block"].pose.position.x == pytest.approx(1.3) and "mug" in objects
+    pose.position.y = 0.2
+    assert client.call(SetObjectPose, "/objmod/set_object_pose", id="block", pose=pose).success
+    moved = by_id(poster(client, lambda m: "block" in by_id(m) and by_id(m)["block"].pose.position.y > 0.1))
+    assert moved["block"].pose.position.x == pytest.approx(1.3)
+    np.testing.assert_array_equal(pose_of(moved["mug"]), pose_of(objects["mug"]))  # the others stay
+
+
+def test_attached_mug_follows_the_published_robot_state_until_detached(objmod_graph, client):
+    from sensor_msgs.msg import JointState
+
+    from helpers import LATCHED
+    from imap_interfaces.srv import Attach, Detach
+    from imap_robots import load, mesh_msg
+
+    reload_kitchen(client)
+    robot = load("gripper3")
+    state_pub = client.node.create_publisher(JointState, "/qarm/state", LATCHED)
+    try:
+        q = robot.neutral()
+        state_pub.publish(JointState(name=list(robot.names), position=q.tolist()))
+        time.sleep(0.3)
+        mug0 = pose_of(by_id(poster(client))["mug"])
+        reply = client.call(Attach, "/objmod/attach", id="mug")
+        assert reply.success, reply.detail
+        offset = mesh_msg.pose_matrix(reply.object_in_tool)
+        np.testing.assert_allclose(robot.frame_pose(q, "tool") @ offset, mug0, atol=1e-9)
+
+        q1 = q.copy()
+        q1[robot.index["base_x"]] += 0.5
+        q1[robot.index["j1"]] += 0.4
+        state_pub.publish(JointState(name=list(robot.names), position=q1.tolist()))
+        expected = robot.frame_pose(q1, "tool") @ offset
+        followed = poster(client, lambda m: np.allclose(pose_of(by_id(m)["mug"]), expected, atol=1e-6))
+        assert by_id(followed)["living_table"].pose == by_id(poster(client))["living_table"].pose
+
+        reply = client.call(Detach, "/objmod/detach", id="mug")
+        assert reply.success, reply.detail
+        np.testing.assert_allclose(mesh_msg.pose_matrix(reply.pose), expected, atol=1e-6)
+        q2 = q1.copy()
+        q2[robot.index["base_x"]] -= 0.3
+        state_pub.publish(JointState(name=list(robot.names), position=q2.tolist()))
+        time.sleep(0.5)                                   # several follow periods: the mug stays
+        np.testing.assert_allclose(pose_of(by_id(poster(client))["mug"]), expected, atol=1e-6)
+    finally:
+        client.node.destroy_publisher(state_pub)
+
+
+def test_refusals_leave_the_world_unchanged_and_the_module_running(objmod_graph, client, tmp_path):
+    from geometry_msgs.msg import Pose
+    from sensor_msgs.msg import JointState
+
+    from helpers import LATCHED
+    from imap_interfaces.srv import Attach, Detach, LoadObject, LoadScene, SetObjectPose
+
+    reload_kitchen(client)
+    (tmp_path / "flat.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n")
+    (tmp_path / "empty.stl").write_text("solid x\nendsolid x\n")
+    (tmp_path / "bad.yaml").write_text("objects: [{id: mug, source: 'ycb:025_mug'}, {id: x, box: [1, 1]}]\n")
+    nan = Pose()
+    nan.position.x = float("nan")
+    before = world_summary(poster(client))
+    refused = [
+        (LoadObject, "load_object", dict(id="mug", source=str(tmp_path / "missing.stl")), "objmod::unreadable_mesh"),
+        (LoadObject, "load_object", dict(id="mug", source="ycb:000_nothing"), "objmod::unreadable_mesh"),
+        (LoadObject, "load_object", dict(id="mug", source=str(tmp_path / "empty.stl")), "objmod::empty_mesh"),
+        (LoadObject, "load_object", dict(id="mug", source=str(tmp_path / "flat.obj")), "objmod::no_volume"),
+        (LoadObject, "load_object", dict(id="mug", source="ycb:025_mug", pose=nan), "genom::bad_input"),
+        (LoadObject, "load_object", dict(id="", source="ycb:025_mug"), "genom::bad_input"),
+        (LoadScene, "load_scene", dict(path=str(tmp_path / "bad.yaml")), "objmod::bad_scene"),
+        (LoadScene, "load_scene", dict(path=str(tmp_path / "none.yaml")), "objmod::unreadable_scene"),
+        (SetObjectPose, "set_object_pose", dict(id="ghost"), "objmod::unknown_object"),
+        (SetObjectPose, "set_object_pose", dict(id="mug", pose=nan), "genom::bad_input"),
+        (Attach, "attach", dict(id="living_table"), "objmod::fixed"),
+        (Detach, "detach", dict(id="mug"), "objmod::not_attached"),
+    ]
+    for srv, name, fields, exception in refused:
+        reply = client.call(srv, f"/objmod/{name}", **fields)
+        assert (reply.success, reply.exception) == (False, exception), (name, fields, reply.detail)
+    state_pub = client.node.create_publisher(JointState, "/qarm/state", LATCHED)
+    try:
+        state_pub.publish(JointState(name=["base_x"], position=[0.0]))
+        time.sleep(0.3)
+        assert client.call(Attach, "/objmod/attach", id="mug").success
+        for srv, name, fields in [(SetObjectPose, "set_object_pose", dict(id="mug")),
+                                  (LoadObject, "load_object", dict(id="mug", source="box:0.1,0.1,0.1")),
+                                  (LoadScene, "load_scene", dict(path=KITCHEN)),
+                                  (Attach, "attach", dict(id="mug"))]:
+            reply = client.call(srv, f"/objmod/{name}", **fields)
+            assert (reply.success, reply.exception) == (False, "objmod::attached"), (name, reply.detail)
+        assert client.call(Detach, "/objmod/detach", id="mug").success
+    finally:
+        client.node.destroy_publisher(state_pub)
+    assert world_summary(poster(client)) == before

@@ -1,0 +1,34 @@
+"""Models as imap_interfaces/ObjectModel messages. A mesh message is built once per mesh (8k
+points take ~80 ms): a moved model reuses it, only its pose changes."""
+from __future__ import annotations
+
+from geometry_msgs.msg import Point, Vector3
+
+from imap_interfaces.msg import ObjectModel
+from imap_robots import mesh_msg
+
+from .model import Model
+
+
+class MessageCache:
+    def __init__(self):
+        self._meshes = {}   # id -> (vertices array, Mesh message)
+
+    def mesh(self, model: Model):
+        cached = self._meshes.get(model.id)
+        if cached is None or cached[0] is not model.vertices:
+            cached = self._meshes[model.id] = (model.vertices, mesh_msg.from_arrays(model.vertices, model.faces))
+        return cached[1]
+
+    def forget_others(self, ids) -> None:
+        for id in set(self._meshes) - set(ids):
+            del self._meshes[id]
+
+    def model_msg(self, model: Model) -> ObjectModel:
+        c, axes = model.center, model.axes
+        return ObjectModel(
+            id=model.id, source=model.source, mesh=self.mesh(model), pose=mesh_msg.matrix_pose(model.pose),
+            mass=float(model.mass), center_of_mass=Point(x=float(c[0]), y=float(c[1]), z=float(c[2])),
+            inertia=[float(x) for x in model.inertia.reshape(-1)],
+            principal_axes=[Vector3(x=float(a[0]), y=float(a[1]), z=float(a[2])) for a in axes.T],
+            principal_moments=[float(x) for x in model.moments], fixed=model.fixed, support=model.support)

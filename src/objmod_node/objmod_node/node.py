@@ -1,0 +1,202 @@
+"""ObjMod: the world model, object models and locations (thesis 2.1.1-2.1.2, 5.2.3, Fig. 5.4),
+as a GenoM module. gP, fingm, qarm and IMAP read its poster; nobody else holds where objects are.
+
+    component objmod
+      port in  sensor_msgs::JointState qarm/state;    -- the tool frame an attached object follows
+      port out imap_interfaces::Objects objects;      -- every model, pose, mass properties
+      task follow { period: follow_period (0.1 s) };  -- attached objects follow the tool
+      control load_object(in id, source, pose, scale, density, fixed) { throws unreadable_mesh,
+                          empty_mesh, no_volume, not_watertight, attached };
+      control load_scene(in path) { throws unreadable_scene, bad_scene, <mesh exceptions>, attached };
+      control set_object_pose(in id, pose) { throws unknown_object, attached };
+      control attach(in id) { throws unknown_object, fixed, attached, no_robot_state };
+      control detach(in id, set_pose, pose) { throws unknown_object, not_attached };
+
+Every request is quick (a YCB mesh loads in ~0.1 s): all are control requests.
+"""
+from __future__ import annotations
+
+import functools
+import os
+import threading
+from types import SimpleNamespace
+
+import numpy as np
+from sensor_msgs.msg import JointState
+
+from genom import BadInput, Component, Control, GenomError, Input, Poster, Task
+from imap_interfaces.msg import Objects
+from imap_interfaces.srv import Attach, Detach, LoadObject, LoadScene, SetObjectPose
+from imap_robots import joint_state, load, mesh_msg
+
+from . import mesh_source, model, scene_file
+from .errors import ObjmodError
+from .msgs import MessageCache
+from .world import World
+
+MESH_ERRORS = ["unreadable_mesh", "empty_mesh", "no_volume", "not_watertight"]
+
+
+def refusing(codel):
+    """ObjMod's plain errors become the request's exception."""
+    @functools.wraps(codel)
+    def run(c):
+        try:
+            return codel(c)
+        except ObjmodError as e:
+            raise GenomError(e.name, e.detail) from None
+    return run
+
+
+def _path(path: str) -> str:
+    """A relative path from the working directory, else from the project root (IMAP_ROOT)."""
+    if os.path.isabs(path) or os.path.exists(path) or "IMAP_ROOT" not in os.environ:
+        return path
+    return os.path.join(os.environ["IMAP_ROOT"], path)
+
+
+def _scene_models(path: str):
+    scene = scene_file.load(_path(path))
+    return scene, [model.build(p.id, p.source, p.vertices, p.faces, p.pose, p.density, p.fixed, p.support)
+                   for p in scene.objects]
+
+
+def init(m):
+    ids = SimpleNamespace(world=World(), cache=MessageCache(), lock=threading.Lock(),
+                          robot=load(m.params.end_effector), last_state=None)
+    if m.params.scene:
+        try:
+            _, models = _scene_models(m.params.scene)
+        except ObjmodError as e:
+            raise RuntimeError(f"objmod: cannot load scene {m.params.scene!r}: {e}") from None
+        ids.world.replace(models)
+    m.ids = ids
+    publish(m)
+    return ids
+
+
+def publish(c) -> None:
+    """Write the objects poster: every model (called after every change)."""
+    ids = c.ids
+    with ids.lock:
+        models = list(ids.world.models.values())
+        ids.cache.forget_others([x.id for x in models])
+        msg = Objects(objects=[ids.cache.model_msg(x) for x in models])
+    msg.header.stamp = c.module.node.get_clock().now().to_msg()
+    msg.header.frame_id = "world"
+    c.write("objects", msg)
+
+
+def _tool_pose(ids, state: JointState) -> np.ndarray:
+    """The tool frame in the world for a robot state (joints this robot lacks are ignored)."""
+    robot = ids.robot
+    keep = [i for i, n in enumerate(state.name) if n in robot.index and i < len(state.position)]
+    msg = JointState(name=[state.name[i] for i in keep], position=[state.position[i] for i in keep])
+    return robot.frame_pose(joint_state.from_msg(robot, msg), "tool")
+
+
+def follow(c) -> None:
+    """Permanent codel: attached objects follow the tool on each new robot state."""
+    ids = c.ids
+    state = c.read("state")
+    if state is None or state is ids.last_state:
+        return
+    ids.last_state = state
+    with ids.lock:
+        if not ids.world.attached:
+            return
+        moved = ids.world.follow(_tool_pose(ids, state))
+    if moved:
+        publish(c)
+
+
+def check_id(c):
+    if not c.req.id:
+        raise BadInput("no object id")
+
+
+def check_load_object(c):
+    check_id(c)
+    if c.req.scale < 0 or c.req.density < 0:
+        raise BadInput(f"scale ({c.req.scale}) and density ({c.req.density}) must be >= 0 (0: default)")
+
+
+@refusing
+def load_object(c):
+    r = c.req
+    library = r.source.startswith(("ycb:", "box:"))
+    v, f = mesh_source.read(r.source if library else _path(r.source))
+    obj = model.build(r.id, r.source, v * (r.scale or 1.0), f, mesh_msg.pose_matrix(r.pose),
+                      r.density, r.fixed)
+    with c.ids.lock:
+        c.ids.world.load(obj)
+        c.rep.object = c.ids.cache.model_msg(obj)
+    c.rep.detail = obj.note
+    publish(c)
+
+
+@refusing
+def load_scene(c):
+    if c.req.path:
+        scene, models = _scene_models(c.req.path)
+        names, positions = scene.robot_start.joints()
+        c.rep.robot_start = JointState(name=names, position=positions)
+    else:
+        models = []   # an empty path: an empty world
+    with c.ids.lock:
+        c.ids.world.replace(models)
+    c.rep.ids = [x.id for x in models]
+    publish(c)
+
+
+@refusing
+def set_object_pose(c):
+    with c.ids.lock:
+        c.ids.world.set_pose(c.req.id, mesh_msg.pose_matrix(c.req.pose))
+    publish(c)
+
+
+@refusing
+def attach(c):
+    state = c.read("state")
+    with c.ids.lock:
+        offset = c.ids.world.attach(c.req.id, None if state is None else _tool_pose(c.ids, state))
+    c.rep.object_in_tool = mesh_msg.matrix_pose(offset)
+
+
+@refusing
+def detach(c):
+    state = c.read("state")
+    with c.ids.lock:
+        if state is not None and c.req.id in c.ids.world.attached:
+            c.ids.world.follow(_tool_pose(c.ids, state))  # where the tool is now
+        pose = c.ids.world.detach(c.req.id, mesh_msg.pose_matrix(c.req.pose) if c.req.set_pose else None)
+    c.rep.pose = mesh_msg.matrix_pose(pose)
+    publish(c)
+
+
+component = Component(
+    name="objmod",
+    parameters={"scene": "", "end_effector": "gripper3", "qarm": "qarm", "follow_period": 0.1},
+    init=init,
+    inputs=[Input("state", "/{qarm}/state", JointState)],
+    posters=[Poster("objects", Objects)],
+    tasks=[Task("follow", period=0.1, permanent=follow, period_parameter="follow_period")],
+    services=[
+        Control("load_object", LoadObject, load_object, validate=check_load_object,
+                throws=MESH_ERRORS + ["attached"]),
+        Control("load_scene", LoadScene, load_scene,
+                throws=["unreadable_scene", "bad_scene", "attached"] + MESH_ERRORS),
+        Control("set_object_pose", SetObjectPose, set_object_pose, validate=check_id,
+                throws=["unknown_object", "attached"]),
+        Control("attach", Attach, attach, validate=check_id,
+                throws=["unknown_object", "fixed", "attached", "no_robot_state"]),
+        Control("detach", Detach, detach, validate=check_id, throws=["unknown_object", "not_attached"]),
+    ],
+)
+
+
+def main(args=None):
+    from genom import main as run
+
+    run(component, args)
