@@ -27,8 +27,9 @@ from ompl import util as ou
 from imap_robots.base import turn_drive_turn, wrap
 
 RESOLUTION = 0.02        # rad (joints, heading) and m (base) between checked configurations
-DENSE_RESOLUTION = 0.005
+DENSE_RESOLUTION = 0.01
 PLANNERS = ("rrt_connect", "prm")
+PRM_NEIGHBOURS = 5       # roadmap connections tried per new milestone (OMPL's default: 10)
 BASE_STILL = (1e-3, 1e-3)   # m, rad: a goal base this close to the start's is not a base motion
 ou.setLogLevel(ou.LOG_WARN)
 # OMPL 2 seeds its random generators once per process (it refuses a new seed once any exists):
@@ -160,14 +161,19 @@ class PathPlanner:
         self.timing = {}
         self.step = RESOLUTION          # (move_base, fixed part of the start) -> (space, si, PRM)
 
-    def _setup(self, space):
+    def _setup(self, space, symmetric: bool = False):
         si = ob.SpaceInformation(space.space)
         si.setStateValidityChecker(lambda s: bool(self.checker.free(space.q(s))))
         checker, planner = self.checker, self
 
         class Motion(ob.MotionValidator):
+            """Edges are directed (the base moves with the arm as it was): RRTConnect checks them
+            in the direction they are travelled; PRM's undirected roadmap needs both."""
+
             def checkMotion(self, s1, s2, *last_valid):
-                return bool(checker.motion_free(space.q(s1), space.q(s2), planner.step))
+                q1, q2 = space.q(s1), space.q(s2)
+                return bool(checker.motion_free(q1, q2, planner.step) and
+                            (not symmetric or checker.motion_free(q2, q1, planner.step)))
 
         motion = Motion(si)
         si.setMotionValidator(motion)
@@ -203,7 +209,9 @@ class PathPlanner:
             except PathError as e:
                 error = e
                 continue
+            t1 = time.perf_counter()
             bad = self.checker.path_free(path)
+            self.timing["dense"] = time.perf_counter() - t1
             if bad is None:
                 moves = bool(np.abs(np.diff(path[:, robot.base_idx], axis=0)).max() > 1e-9)
                 return PathResult(path, planner, time.perf_counter() - t0, DENSE_RESOLUTION, moves)
@@ -217,8 +225,9 @@ class PathPlanner:
         if planner == "prm":
             key = (move_base, self.step, tuple(np.round(np.delete(start, space.dims), 6)))
             if key not in self.roadmaps:
-                si, motion = self._setup(space)
+                si, motion = self._setup(space, symmetric=True)
                 prm = og.PRM(si)
+                prm.setMaxNearestNeighbors(PRM_NEIGHBOURS)
                 self.roadmaps[key] = (space, si, motion, prm)
             space, si, motion, algo = self.roadmaps[key]
             space.start = start
@@ -232,11 +241,11 @@ class PathPlanner:
         if planner != "prm" or algo.milestoneCount() == 0:
             algo.setup()
         status = algo.solve(max(0.01, budget))
+        self.timing["solve"] = time.perf_counter() - t0
         if not pdef.hasExactSolution():
             raise PathError("gp::no_path", f"{planner} ({'base and arm' if move_base else 'arm only'}): "
                             f"no path in {time.perf_counter() - t0:.2f} s ({status})")
         solution = pdef.getSolutionPath()
-        self.timing["solve"] = time.perf_counter() - t0
         simplifier = og.PathSimplifier(si)   # shortcuts between vertices, through the motion validator
         simplifier.reduceVertices(solution)
         simplifier.collapseCloseVertices(solution)
