@@ -6,3 +6,4 @@ modules:
   gp: {package: gp_node, executable: gp_node, component: "gp_node.node:component"}
   objmod: {package: objmod_node, executable: objmod_node, component: "objmod_node.node:component",
            parameters: {scene: scenes/kitchen.yaml}}
+  imap: {package: imap_node, executable: imap_node, component: "imap_node.node:component"}

@@ -37,3 +37,8 @@ objects:
     on: living_table
     xy: [-0.25, 0.0]             # 15 cm from the table's near edge, in front of the robot
     yaw: 0.0
+  - id: soup_can
+    source: ycb:005_tomato_soup_can
+    on: living_table
+    xy: [-0.25, -0.2]            # beside the mug
+    yaw: 0.0

@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import hashlib
+import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -30,7 +31,7 @@ from imap_interfaces.srv import CheckCompatibility, PlanGrasp, PlanGraspSet, Pla
 from imap_robots import fingertip_placement, joint_state, load, mesh_msg
 from imap_robots import params as P
 from imap_robots.scene import Scene
-from imap_robots.tool_line import offset_configuration
+from imap_robots.tool_line import offset_configuration, tool_line
 
 from . import path_planning, placements, world
 from .compatibility import placing_configuration
@@ -39,6 +40,7 @@ from .planner import ObjectModel, plan, with_linf
 
 APPROACH = 0.08   # m: straight pre-grasp approach along the tool's Z (plan_approach)
 LIFT = 0.05       # m: transfer paths lift the object this much first, lower it last
+PRESHAPE = (0.01, np.radians(12))   # fingers opened from the grasp for the approach (m, rad)
 
 DEFAULT_FRICTION = 0.5
 SET_SIZE = 20
@@ -56,6 +58,17 @@ def check(c):
         raise BadInput("friction and time_budget must be >= 0")
     if not r.object_id and not r.mesh.triangles:
         raise BadInput("no object: give object_id or a mesh")
+
+
+def _objects(a, *needed, wait: float = 5.0):
+    """ObjMod's poster, waiting a little for the objects a request names (a graph just started)."""
+    deadline = time.monotonic() + wait
+    while True:
+        objects = a.read("objects")
+        have = {o.id for o in objects.objects} if objects else set()
+        if all(n in have for n in needed if n) or time.monotonic() > deadline:
+            return objects
+        time.sleep(0.05)
 
 
 def _model(ids, vertices, faces):
@@ -77,7 +90,7 @@ def _model(ids, vertices, faces):
 def _problem(a):
     """The object model, its pose, the obstacles and the start configuration of a request."""
     r = a.req
-    objects = a.read("objects")
+    objects = _objects(a, a.req.object_id)
     scene = list(objects.objects) if objects else []
     if r.object_id:
         match = [o for o in scene if o.id == r.object_id]
@@ -173,14 +186,41 @@ def _approach(a, robot, grasps):
         goal = g.configuration.copy()
         goal[robot.finger_idx] = start[robot.finger_idx]
         planner = a.ids.planners.get(robot, objs, start, goal, fingers=start[robot.finger_idx])
-        pre = offset_configuration(robot, goal, -APPROACH * g.frame[:3, 2])
+        goal[robot.finger_idx] = preshape(robot, g.configuration[robot.finger_idx])
         try:
-            res = path_planning.plan_with_ends(planner, start, goal, goal_end=pre, time_budget=2.0)
+            res = path_planning.plan_with_ends(planner, start, goal, goal_ends=_approach_ends(robot, start, goal, APPROACH),
+                                               time_budget=2.0)
         except path_planning.PathError as e:
             errors.append(e.name)
             continue
         return g, path_msg(robot, res.path)
     raise GenomError("gp::no_path", f"no approach path to the {min(5, len(grasps))} best grasps: {errors}")
+
+
+def preshape(robot, fingers):
+    """The fingers opened a little from their grasp values, for the last straight approach."""
+    if robot.end_effector == "gripper3":
+        return np.clip(fingers + PRESHAPE[0], *P.GRIPPER3_STROKE)
+    inner = np.clip(fingers[[2, 4, 6]] - PRESHAPE[1], *P.BH_INNER_RANGE)
+    return robot.barrett_joints(fingers[0], inner)
+
+
+def _approach_ends(robot, start, goal, distance):
+    """Pre-grasp (tool `distance` back along its Z, start fingers), fingers pre-shaped there, then
+    the tool in a straight line (configurations 1 cm apart) to the goal."""
+    line = _line_from(robot, goal, -distance * robot.frame_pose(goal, "tool")[:3, 2])
+    if line is None:
+        return [None]
+    line = line[::-1][:-1]             # pre-grasp ... up to the goal (excluded)
+    pre_open = line[0].copy()
+    pre_open[robot.finger_idx] = start[robot.finger_idx]
+    return [pre_open, *line]
+
+
+def _line_from(robot, q, offset):
+    """Configurations from q (first) moving the tool by `offset` (world) in a straight line, or None."""
+    end = offset_configuration(robot, q, offset)
+    return None if end is None else tool_line(robot, q, end)
 
 
 def _inline_model(mesh, pose):
@@ -232,11 +272,12 @@ def plan_path(a):
     robot = load(r.end_effector or "gripper3")
     start = _current(a, robot, r.start if r.start.name else None)
     goal = joint_state.from_msg(robot, r.goal, start) if r.goal.name else start
+    fingers_given = any(n in robot.finger_names for n in r.goal.name)
     for name, q in (("start", start), ("goal", goal)):
         bad = joint_state.limit_violations(robot, np.arange(len(q)), q)
         if bad:
             raise BadInput(f"{name} out of the joint limits: {bad}")
-    objs = world.objects(a.read("objects"), r.obstacles)
+    objs = world.objects(_objects(a, r.holding), r.obstacles)
     fingers = start[robot.finger_idx]
     in_tool, ends = None, None
     if r.holding:
@@ -247,17 +288,23 @@ def plan_path(a):
                                   fingers=fingers).checker
     planner = a.ids.planners.get(robot, objs, start, goal, r.holding, in_tool, fingers)
     up = np.array([0.0, 0.0, r.lift or (LIFT if r.holding else 0.0)])
-    start_end = goal_end = None
-    if r.depart:
-        start_end = offset_configuration(robot, start, -r.depart * robot.frame_pose(start, "tool")[:3, 2])
-    elif up[2]:
-        start_end = offset_configuration(robot, start, up)
+    start_ends, goal_ends = [], []
+    if r.depart or up[2]:
+        line = _line_from(robot, start, -r.depart * robot.frame_pose(start, "tool")[:3, 2] if r.depart else up)
+        start_ends = [None] if line is None else list(line[1:])
     if r.approach:
-        goal_end = offset_configuration(robot, goal, -r.approach * robot.frame_pose(goal, "tool")[:3, 2])
+        if fingers_given:  # the approach with the fingers pre-shaped to the goal's
+            goal[robot.finger_idx] = preshape(robot, goal[robot.finger_idx])
+        else:
+            goal[robot.finger_idx] = start[robot.finger_idx]
+        goal_ends = _approach_ends(robot, start, goal, r.approach)
     elif up[2]:
-        goal_end = offset_configuration(robot, goal, up)
+        line = _line_from(robot, goal, up)
+        goal_ends = [None] if line is None else list(line[::-1][:-1])
+    if not r.approach:
+        goal[robot.finger_idx] = start[robot.finger_idx]
     try:
-        res = path_planning.plan_with_ends(planner, start, goal, start_end, goal_end, ends,
+        res = path_planning.plan_with_ends(planner, start, goal, start_ends, goal_ends, ends,
                                            planner=r.planner or "rrt_connect",
                                            time_budget=r.time_budget or 5.0, seed=r.seed)
     except path_planning.PathError as e:
@@ -270,7 +317,7 @@ def plan_path(a):
 
 
 def _object(a, object_id, inline_mesh=None):
-    objs = world.objects(a.read("objects"))
+    objs = world.objects(_objects(a, object_id, getattr(a.req, "support_id", "")))
     if object_id:
         if object_id not in objs:
             raise GenomError("gp::unknown_object", f"no object {object_id!r} (known: {sorted(objs)})")

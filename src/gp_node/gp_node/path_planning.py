@@ -255,25 +255,24 @@ class PathPlanner:
         return path
 
 
-def plan_with_ends(planner: PathPlanner, start, goal, start_end=None, goal_end=None, ends_checker=None,
+def plan_with_ends(path_planner: PathPlanner, start, goal, start_ends=(), goal_ends=(), ends_checker=None,
                    **kw) -> PathResult:
-    """A path start -> start_end ~> goal_end -> goal: the two end edges are straight motions (a
-    depart or lift, an approach or lowering) checked by `ends_checker` (e.g. without the held object
-    that rests on its support there), the middle is planned."""
-    ends_checker = ends_checker or planner.checker
-    a = start if start_end is None else start_end
-    b = goal if goal_end is None else goal_end
-    for name, (qa, qb) in (("start", (start, a)), ("goal", (b, goal))):
-        if qa is None or qb is None:
+    """A path start -> start_ends... ~> ...goal_ends -> goal: the end edges are short straight
+    motions (a depart or lift; a finger pre-shape, an approach or a lowering) checked by
+    `ends_checker` (e.g. without a held object that rests on its support there), the middle, from
+    the last of start_ends to the first of goal_ends, is planned."""
+    ends_checker = ends_checker or path_planner.checker
+    first = [start, *start_ends]
+    last = [*goal_ends, goal]
+    for name, chain in (("start", first), ("goal", last)):
+        if any(q is None for q in chain):
             raise PathError("gp::no_path", f"the straight motion at the {name} is out of reach")
-        if not ends_checker.motion_free(qa, qb, DENSE_RESOLUTION):
-            hit = next(q for q in edge(planner.robot, qa, qb, DENSE_RESOLUTION) if not ends_checker.free(q))
-            raise PathError(f"gp::{name}_in_collision", f"the straight motion at the {name}: "
-                            + ends_checker.colliding(hit))
-    middle = planner.plan(a, b, **kw)
-    parts = [start[None]] if start_end is not None else []
-    parts.append(middle.path)
-    if goal_end is not None:
-        parts.append(goal[None])
-    middle.path = np.concatenate(parts)
+        for qa, qb in zip(chain[:-1], chain[1:]):
+            if not ends_checker.motion_free(qa, qb, DENSE_RESOLUTION):
+                hit = next(q for q in edge(path_planner.robot, qa, qb, DENSE_RESOLUTION) if not ends_checker.free(q))
+                raise PathError(f"gp::{name}_in_collision", f"the straight motion at the {name}: "
+                                + ends_checker.colliding(hit))
+    middle = path_planner.plan(first[-1], last[0], **kw)
+    middle.path = np.concatenate([np.reshape(first[:-1], (-1, len(start))), middle.path,
+                                  np.reshape(last[1:], (-1, len(start)))])
     return middle

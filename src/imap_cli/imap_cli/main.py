@@ -33,6 +33,9 @@ def parser() -> argparse.ArgumentParser:
                    help="set a module parameter, e.g. -p qarm.time_scale:=4.0")
     u.add_argument("--timeout", type=float, default=60.0, help="s to wait for modules to answer")
 
+    f = sub.add_parser("fsm", help="print a supervisor state machine: imap fsm pick_and_place")
+    f.add_argument("machine", nargs="?", default="pick_and_place")
+
     w = sub.add_parser("wait", help="wait until modules answer: imap wait gp qarm")
     w.add_argument("modules", nargs="+")
     w.add_argument("--timeout", type=float, default=30.0)
@@ -49,6 +52,14 @@ def main(argv=None) -> int:
         from .listing import run
     elif args.verb == "up":
         from .up import run
+    elif args.verb == "fsm":
+        from imap_node.fsm import MACHINES, render
+
+        if args.machine not in MACHINES:
+            print(f"unknown machine {args.machine!r} (one of {', '.join(MACHINES)})", file=sys.stderr)
+            return 2
+        print(render(args.machine))
+        return 0
     else:
         from .up import run_wait as run
     try:

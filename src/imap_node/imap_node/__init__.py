@@ -1,0 +1,1 @@
+"""IMAP: the supervisor (thesis chapter 2)."""
