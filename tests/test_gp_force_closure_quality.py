@@ -5,6 +5,7 @@ import trimesh
 from scipy.spatial.transform import Rotation
 
 from gp_node.force_closure import hull_force_closure, li_force_closure, primitive_wrenches
+from gp_node.l1_batch import l1_qualities
 from gp_node.quality import PENALTY, facet_penalty, l1_quality
 
 MU = 0.5
@@ -54,6 +55,29 @@ def test_li_agrees_with_the_general_test_on_random_contacts():
 
 def l1(pts, nrm, center, radius, mu=MU):
     return l1_quality(primitive_wrenches(pts[None], nrm[None], center, radius, mu)[0])
+
+
+@pytest.mark.parametrize("mu, m", [(0.5, 8), (1.0, 8), (0.3, 6)])
+def test_batched_l1_agrees_with_qhull_on_random_grasps(mu, m):
+    """The exact batched L1 (facets from the three polygons' faces) against scipy's hull."""
+    rng = np.random.default_rng(11)
+    n = 3000
+    pts = rng.normal(size=(n, 3, 3))
+    nrm = -pts + 0.3 * rng.normal(size=(n, 3, 3))
+    nrm /= np.linalg.norm(nrm, axis=2, keepdims=True)
+    center, radius = rng.normal(size=3) * 0.3, 1.7
+    ref = np.array([l1_quality(w) for w in primitive_wrenches(pts, nrm, center, radius, mu, m)])
+    q = l1_qualities(pts, nrm, center, radius, mu, m)
+    assert (ref > 0).sum() >= 200 and (ref == 0).sum() >= 200   # both kinds well represented
+    np.testing.assert_allclose(q, ref, rtol=0, atol=1e-9)
+
+
+def test_batched_l1_on_symmetric_box_grasps():
+    """Parallel normals, coplanar contacts: degenerate hulls (merged facets) agree too."""
+    pts, nrm = zip(*[box_contacts(x) for x in np.linspace(-0.12, 0.12, 25)])
+    pts, nrm = np.array(pts), np.array(nrm)
+    ref = [l1(p, n, np.zeros(3), 0.15) for p, n in zip(pts, nrm)]
+    np.testing.assert_allclose(l1_qualities(pts, nrm, np.zeros(3), 0.15, MU), ref, rtol=0, atol=1e-9)
 
 
 def test_quality_is_invariant_to_scaling_and_rotating_the_object():

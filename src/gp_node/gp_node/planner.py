@@ -23,7 +23,8 @@ from . import barrett, gripper3
 from .force_closure import li_force_closure, primitive_wrenches
 from .frames import grasp_frames
 from .inertia import Inertia, inertia
-from .quality import facet_penalty, l1_quality, linf_quality
+from .l1_batch import l1_qualities
+from .quality import facet_penalty, linf_quality
 from .raycast import Caster
 from .reach import HandChecker, arm_frames, base_placements, clear_bases, reach
 
@@ -174,8 +175,7 @@ def _grasps(obj, pose, c, found, mu, m) -> list[Grasp]:
     from .gripper3 import R_F
 
     idx = np.array([k for k, _ in found])
-    w = primitive_wrenches(c.points[idx], c.normals[idx], obj.inertia.center, obj.inertia.radius, mu, m)
-    l1 = np.array([l1_quality(x) for x in w])
+    l1 = l1_qualities(c.points[idx], c.normals[idx], obj.inertia.center, obj.inertia.radius, mu, m)
     penalty = facet_penalty(obj.mesh, c.points[idx], c.faces[idx], min_radius=R_F)
     rot = pose[:3, :3]
     return [Grasp(frame=pose @ c.frames[k], contacts=(rot @ c.points[k].T).T + pose[:3, 3],
