@@ -35,29 +35,30 @@ def li_force_closure(points: np.ndarray, normals: np.ndarray, mu: float) -> np.n
 
 
 def _li_chunk(points, normals, mu):
-    rel = points - points.mean(1, keepdims=True)
-    rel /= np.maximum(np.sqrt((rel * rel).sum(2)).max(1), 1e-300)[:, None, None]  # scale-free
-    plane = np.cross(rel[:, 1] - rel[:, 0], rel[:, 2] - rel[:, 0])
-    size = np.sqrt((plane * plane).sum(1))
-    ok = size > EPS                                             # not collinear
-    plane /= np.where(ok, size, 1.0)[:, None]
-    # (1) each cone meets S_p in a sector: the normal's angle beta to the plane below atan(mu)
-    cos_alpha = 1.0 / np.sqrt(1.0 + mu * mu)
-    sin_beta = (normals * plane[:, None, :]).sum(2)
-    cos_beta = np.sqrt(np.maximum(1.0 - sin_beta**2, 0.0))
-    ok &= (cos_beta > cos_alpha).all(1)
+    e1, e2 = points[:, 1] - points[:, 0], points[:, 2] - points[:, 0]
+    plane = np.cross(e1, e2)
+    size2 = np.einsum("ni,ni->n", plane, plane)
+    ok = size2 > EPS**2 * np.einsum("ni,ni->n", e1, e1) * np.einsum("ni,ni->n", e2, e2)  # not collinear
+    # (1) each cone meets S_p in a sector: the normal's angle beta to the plane below atan(mu),
+    # sin^2 beta < mu^2 / (1 + mu^2), with the plane's normal not yet unit
+    n_p = np.einsum("nij,nj->ni", normals, plane)
+    ok &= ((1.0 + mu * mu) * (n_p * n_p) < (mu * mu) * size2[:, None]).all(1)
     idx = np.flatnonzero(ok)
     if not len(idx):
         return ok
-    rel, normals, plane = rel[idx], normals[idx], plane[idx]
-    cos_half = cos_alpha / cos_beta[idx]                       # sector half-angle (cos, sin)
+    points, normals = points[idx], normals[idx]
+    plane = plane[idx] / np.sqrt(size2[idx])[:, None]
+    rel = points - points.mean(1, keepdims=True)
+    rel /= np.sqrt(np.einsum("nij,nij->ni", rel, rel).max(1))[:, None, None]   # scale-free
+    cos_alpha = 1.0 / np.sqrt(1.0 + mu * mu)
+    sin_beta = np.einsum("nij,nj->ni", normals, plane)
+    cos_half = cos_alpha / np.sqrt(1.0 - sin_beta**2)          # sector half-angle (cos, sin)
     sin_half = np.sqrt(np.maximum(1.0 - cos_half**2, 0.0))
     # 2D frame of S_p: contact coordinates and the in-plane directions of the normals
-    e1 = rel[:, 1] - rel[:, 0]
-    e1 /= np.sqrt((e1 * e1).sum(1))[:, None]
+    e1 = e1[idx] / np.sqrt(np.einsum("ni,ni->n", e1[idx], e1[idx]))[:, None]
     e2 = np.cross(plane, e1)
-    cx, cy = (rel * e1[:, None]).sum(2), (rel * e2[:, None]).sum(2)
-    tx, ty = (normals * e1[:, None]).sum(2), (normals * e2[:, None]).sum(2)
+    cx, cy = np.einsum("nij,nj->ni", rel, e1), np.einsum("nij,nj->ni", rel, e2)
+    tx, ty = np.einsum("nij,nj->ni", normals, e1), np.einsum("nij,nj->ni", normals, e2)
     tn = np.sqrt(tx * tx + ty * ty)
     tx, ty = tx / tn, ty / tn
     # sector boundaries n_i1, n_i2 (rotations of t by +-half) and their planar wrenches
@@ -71,10 +72,12 @@ def _li_chunk(points, normals, mu):
     uy = wz[:, a] * fx[:, b] - fx[:, a] * wz[:, b]
     uz = fx[:, a] * fy[:, b] - fy[:, a] * fx[:, b]
     norm_u = np.sqrt(ux * ux + uy * uy + uz * uz)               # (n, 15)
-    d = ux[:, :, None] * fx[:, None, :] + uy[:, :, None] * fy[:, None, :] + uz[:, :, None] * wz[:, None, :]
-    tol = (EPS * norm_u)[:, :, None]
-    one_side = (d <= tol).all(2) | (d >= -tol).all(2)
-    separated = (one_side & (norm_u > EPS)).any(1)
+    hi = lo = None
+    for c in range(6):                                          # u . w_c, extremes over c
+        d = ux * fx[:, c, None] + uy * fy[:, c, None] + uz * wz[:, c, None]
+        hi, lo = (d, d) if hi is None else (np.maximum(hi, d), np.minimum(lo, d))
+    tol = EPS * norm_u
+    separated = (((hi <= tol) | (lo >= -tol)) & (norm_u > EPS)).any(1)
     ok[idx] = ~separated
     return ok
 
