@@ -22,6 +22,7 @@ from imap_robots.scene import Scene
 from . import barrett, gripper3
 from .force_closure import li_force_closure, primitive_wrenches
 from .frames import grasp_frames
+from .hand_obstacles import COLLIDES, UNKNOWN
 from .inertia import Inertia, inertia
 from .l1_batch import l1_qualities
 from .quality import facet_penalty, linf_quality
@@ -78,15 +79,30 @@ class ObjectModel:
         return cls(mesh, inert, extents, Caster(mesh), collision.mesh_bvh(mesh.vertices, mesh.faces))
 
 
-def candidates(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, spins: int = 4):
-    frames = grasp_frames(obj.inertia, obj.extents, displacements=displacements, tilts=tilts, spins=spins)
+FIELDS = ("frames", "points", "normals", "faces", "fingers", "valid")
+
+
+def concatenate(parts) -> gripper3.Contacts:
+    return gripper3.Contacts(*(np.concatenate([getattr(p, f) for p in parts]) for f in FIELDS))
+
+
+def candidate_batches(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, spins: int = 4):
+    """The candidates in generation order (Alg. 8), in batches: for the gripper one per frame
+    position (the mass centre first), for the Barrett hand one per spread."""
     if robot.end_effector == "gripper3":
-        return gripper3.contacts(obj.caster, frames)
+        frames = grasp_frames(obj.inertia, obj.extents, displacements=displacements, tilts=tilts, spins=spins)
+        per = len(frames) // (1 + 6 * displacements)       # frames per position
+        for i in range(0, len(frames), per):
+            yield gripper3.contacts(obj.caster, frames[i:i + per])
+        return
     frames = barrett.standoff_frames(grasp_frames(obj.inertia, obj.extents, displacements=1,
                                                   tilts=0, spins=2), obj)
-    parts = [barrett.contacts(obj.caster, frames, robot, s) for s in BARRETT_SPREADS]
-    return gripper3.Contacts(*(np.concatenate([getattr(p, f) for p in parts])
-                               for f in ("frames", "points", "normals", "faces", "fingers", "valid")))
+    for s in BARRETT_SPREADS:
+        yield barrett.contacts(obj.caster, frames, robot, s)
+
+
+def candidates(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, spins: int = 4):
+    return concatenate(list(candidate_batches(robot, obj, displacements, tilts, spins)))
 
 
 def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free_hand=False,
@@ -96,93 +112,107 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
 
     As Alg. 7: candidates are taken in generation order (mass centre first, least tilted first)
     through the filters until `collect` grasps pass them all (or the time budget runs out); their
-    quality ranks them."""
+    quality ranks them. Candidates are generated batch by batch, so that generation stops too."""
     t0 = time.perf_counter()
     counts = Counts()
-    c = candidates(robot, obj)
-    counts.generated = len(c.valid)
-    c = c.take(c.valid)
-    counts.within_stroke = len(c.valid)
-    t1 = time.perf_counter()
-    c = c.take(li_force_closure(c.points, c.normals, friction))
-    counts.force_closure = len(c.valid)
-    t2 = time.perf_counter()
+    sec = dict.fromkeys(("generate", "force_closure", "quality", "collision", "reach"), 0.0)
     pose = np.asarray(object_pose, float)
-    shapes = [(name, collision.mesh_bvh(v, f), p) for name, v, f, p in obstacles]  # built once
-    hand = HandChecker(robot, [(obj.bvh, collision.transform(pose))] +
-                       [(shape, collision.transform(p)) for _, shape, p in shapes])
-    scene = None
-    if not free_hand and counts.force_closure:
-        skip = {"object": list(robot.finger_names)}
-        scene = Scene(robot, [(n, g, None, p) for n, g, p in shapes] + [("object", obj.bvh, None, pose)],
-                      skip)
-        rng = np.random.default_rng(seed)
-        data = scene.data()
-        bases = base_placements((pose @ np.append(obj.inertia.center, 1))[:3], rng, start=start)
-        bases = clear_bases(robot, scene, bases, data)
-        to_arm = arm_frames(robot, bases)
-    found, t_coll, t_reach, t_qual = [], 0.0, 0.0, 0.0
-    ta = time.perf_counter()
-    clear = palm_clear(robot, hand, obj, pose, c.frames, obstacles)
-    t_coll += time.perf_counter() - ta
-    for k in np.flatnonzero(clear):
-        if time_budget and time.perf_counter() - t0 > time_budget:
-            break
+    hand = scene = None
+    found = []                                      # (candidate, configuration)
+    batches = candidate_batches(robot, obj)
+    while len(found) < max(1, collect) and not (time_budget and time.perf_counter() - t0 > time_budget):
         ta = time.perf_counter()
-        frame = pose @ c.frames[k]
-        free = hand.free(frame, c.fingers[k])
-        t_coll += time.perf_counter() - ta
-        if not free:
-            continue
-        counts.collision_free += 1
-        q = None
-        if scene is not None:
-            tb = time.perf_counter()
-            q = reach(robot, scene, frame, c.fingers[k], bases, data=data, to_arm=to_arm)
-            t_reach += time.perf_counter() - tb
-            if q is None:
-                continue
-        counts.reachable += 1
-        found.append((k, q))
-        if len(found) >= max(1, collect):
+        c = next(batches, None)
+        if c is None:
             break
+        counts.generated += len(c.valid)
+        c = c.take(c.valid)
+        counts.within_stroke += len(c.valid)
+        tb = time.perf_counter()
+        c = c.take(li_force_closure(c.points, c.normals, friction))
+        counts.force_closure += len(c.valid)
+        tc = time.perf_counter()
+        sec["generate"] += tb - ta
+        sec["force_closure"] += tc - tb
+        if not len(c.valid):
+            continue
+        if hand is None:                            # collision structures, once per plan
+            shapes = [(name, collision.mesh_bvh(v, f), p) for name, v, f, p in obstacles]
+            hand = HandChecker(robot, [(obj.bvh, collision.transform(pose))] +
+                               [(shape, collision.transform(p)) for _, shape, p in shapes], obstacles)
+            concave = [(trimesh.Trimesh(v, f, process=False), p) for (_, v, f, p), (_, _, convex)
+                       in zip(obstacles, hand.convex.planes) if not convex]
+            if not free_hand:
+                skip = {"object": list(robot.finger_names)}
+                scene = Scene(robot, [(n, g, None, p) for n, g, p in shapes] +
+                              [("object", obj.bvh, None, pose)], skip)
+                rng = np.random.default_rng(seed)
+                data = scene.data()
+                bases = base_placements((pose @ np.append(obj.inertia.center, 1))[:3], rng, start=start)
+                bases = clear_bases(robot, scene, bases, data)
+                to_arm = arm_frames(robot, bases)
+        ta = time.perf_counter()
+        keep = np.flatnonzero(palm_clear(robot, hand, obj, pose, c.frames, concave))
+        states = hand.obstacle_states(pose @ c.frames[keep], c.fingers[keep])
+        sec["collision"] += time.perf_counter() - ta
+        for k, state in zip(keep, states):
+            if time_budget and time.perf_counter() - t0 > time_budget:
+                break
+            if state == COLLIDES:
+                continue
+            ta = time.perf_counter()
+            frame = pose @ c.frames[k]
+            free = hand.free(frame, c.fingers[k], obstacles=state == UNKNOWN)
+            sec["collision"] += time.perf_counter() - ta
+            if not free:
+                continue
+            counts.collision_free += 1
+            q = None
+            if scene is not None:
+                tb = time.perf_counter()
+                q = reach(robot, scene, frame, c.fingers[k], bases, data=data, to_arm=to_arm)
+                sec["reach"] += time.perf_counter() - tb
+                if q is None:
+                    continue
+            counts.reachable += 1
+            found.append((c.take([k]), q))
+            if len(found) >= max(1, collect):
+                break
     tq = time.perf_counter()
-    found = _grasps(obj, pose, c, found, friction, m)
-    t_qual = time.perf_counter() - tq
+    found = _grasps(obj, pose, found, friction, m)
+    sec["quality"] = time.perf_counter() - tq
     found.sort(key=lambda g: -g.quality)  # stable: equal qualities keep the generation order
-    counts.seconds = {"generate": t1 - t0, "force_closure": t2 - t1, "quality": t_qual,
-                      "collision": t_coll, "reach": t_reach, "total": time.perf_counter() - t0}
+    counts.seconds = dict(sec, total=time.perf_counter() - t0)
     return found, counts
 
 
-def palm_clear(robot, hand, obj, pose, frames, obstacles) -> np.ndarray:
+def palm_clear(robot, hand, obj, pose, frames, meshes) -> np.ndarray:
     """Cheap first pass of the collision filter, over all candidates at once: the palm's centre
-    must not be inside the object or an obstacle (embree point-in-mesh tests)."""
+    must not be inside the object or an obstacle mesh [(trimesh, pose)] (embree point-in-mesh
+    tests; convex obstacles are left to hand_obstacles)."""
     palm = hand.placements(robot.open_fingers())[0][:, 3]          # palm centre, tool frame
-    centres = np.einsum("ij,njk,k->ni", pose, frames, palm)[:, :3]
-    inside = obj.caster.mesh.contains((np.linalg.inv(pose) @ np.c_[centres, np.ones(len(centres))].T).T[:, :3])
-    for _, v, f, p in obstacles:
-        mesh = trimesh.Trimesh(v, f, process=False)
-        local = (np.linalg.inv(p) @ np.c_[centres, np.ones(len(centres))].T).T[:, :3]
-        inside |= mesh.contains(local)
+    centres = np.einsum("ij,njk,k->ni", pose, frames, palm)
+    inside = obj.caster.mesh.contains((np.linalg.inv(pose) @ centres.T).T[:, :3])
+    for mesh, p in meshes:
+        inside |= mesh.contains((np.linalg.inv(p) @ centres.T).T[:, :3])
     return ~inside
 
 
-def _grasps(obj, pose, c, found, mu, m) -> list[Grasp]:
+def _grasps(obj, pose, found, mu, m) -> list[Grasp]:
     """The collected candidates as grasps in the world, with their quality (L1 x penalty)."""
     if not found:
         return []
     from .gripper3 import R_F
 
-    idx = np.array([k for k, _ in found])
-    l1 = l1_qualities(c.points[idx], c.normals[idx], obj.inertia.center, obj.inertia.radius, mu, m)
-    penalty = facet_penalty(obj.mesh, c.points[idx], c.faces[idx], min_radius=R_F)
+    c = concatenate([k for k, _ in found])
+    l1 = l1_qualities(c.points, c.normals, obj.inertia.center, obj.inertia.radius, mu, m)
+    penalty = facet_penalty(obj.mesh, c.points, c.faces, min_radius=R_F)
     rot = pose[:3, :3]
-    return [Grasp(frame=pose @ c.frames[k], contacts=(rot @ c.points[k].T).T + pose[:3, 3],
-                  normals=(rot @ c.normals[k].T).T, faces=c.faces[k], fingers=c.fingers[k],
+    return [Grasp(frame=pose @ c.frames[i], contacts=(rot @ c.points[i].T).T + pose[:3, 3],
+                  normals=(rot @ c.normals[i].T).T, faces=c.faces[i], fingers=c.fingers[i],
                   quality=float(l1[i] * penalty[i]), quality_l1=float(l1[i]), penalty=float(penalty[i]),
                   configuration=q)
-            for i, (k, q) in enumerate(found)]
+            for i, (_, q) in enumerate(found)]
 
 
 def with_linf(obj: ObjectModel, pose, grasp: Grasp, mu: float, m: int = 8) -> Grasp:

@@ -27,38 +27,76 @@ def finger_joints(robot, fingers: np.ndarray, margin: float = 0.0) -> np.ndarray
 
 
 class HandChecker:
-    """The end effector alone placed at grasp frames, checked with coal against meshes."""
+    """The end effector alone placed at grasp frames, checked against meshes: the obstacles first
+    for all candidates at once (hand_obstacles), then coal."""
 
-    def __init__(self, robot, obstacles):
-        """obstacles: list of (coal geometry, coal transform); the object first."""
+    def __init__(self, robot, obstacles, meshes=()):
+        """obstacles: list of (coal geometry, coal transform), the object first; meshes: the
+        obstacles (after the object) as (name, vertices, faces, pose), for the vectorised test."""
+        from .hand_obstacles import ConvexObstacles
+
         self.robot = robot
         self.ids = collision.geometry_ids(robot, list(robot.finger_names) + [P.ARM_JOINTS[-1]])
         self.ids = [i for i in self.ids if not robot.geom.geometryObjects[i].name.startswith("link6")]
+        self.shapes = [robot.geom.geometryObjects[i].geometry for i in self.ids]
         self.obstacles = obstacles
+        self.convex = ConvexObstacles(meshes)
         self.data = robot.data()
+        self.linear = self._linear_model()
 
-    def placements(self, fingers) -> list[np.ndarray]:
-        """Hand geometry poses in the tool frame for the given finger joint values."""
+    def _kinematic(self, fingers) -> np.ndarray:
         q = self.robot.neutral()
         q[self.robot.finger_idx] = fingers
         collision.place_geometries(self.robot, q, self.data)
-        tool = self.robot.frame_pose(q, "tool", self.data)
-        inv = np.linalg.inv(tool)
-        return [inv @ self.data.geom.oMg[i].homogeneous for i in self.ids]
+        inv = np.linalg.inv(self.robot.frame_pose(q, "tool", self.data))
+        return np.array([inv @ self.data.geom.oMg[i].homogeneous for i in self.ids])
 
-    def free(self, frame_world: np.ndarray, fingers: np.ndarray) -> bool:
+    def _linear_model(self):
+        """(poses at zero, d translation / d finger joint) if the geometries' tool-frame poses are
+        affine in the finger joints (prismatic fingers, as the gripper's), else None."""
+        k = len(self.robot.finger_idx)
+        zero = self._kinematic(np.zeros(k))
+        slope = np.stack([self._kinematic(np.eye(k)[j])[:, :3, 3] - zero[:, :3, 3] for j in range(k)], -1)
+        for q in np.random.default_rng(0).uniform(0, 0.05, (3, k)):
+            got = self._kinematic(q)
+            if not (np.allclose(got[:, :3, :3], zero[:, :3, :3], atol=1e-12)
+                    and np.allclose(got[:, :3, 3], zero[:, :3, 3] + slope @ q, atol=1e-12)):
+                return None
+        return zero, slope
+
+    def placements(self, fingers) -> np.ndarray:
+        """(G, 4, 4) hand geometry poses in the tool frame for the finger joint values; (N, G, 4, 4)
+        for (N, k) values when the model is affine."""
+        fingers = np.asarray(fingers, float)
+        if self.linear is None:
+            return self._kinematic(fingers)
+        zero, slope = self.linear
+        out = np.broadcast_to(zero, fingers.shape[:-1] + zero.shape).copy()
+        out[..., :3, 3] += np.einsum("gij,...j->...gi", slope, fingers)
+        return out
+
+    def obstacle_states(self, frames_world: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+        """(N,) hand_obstacles.COLLIDES / UNKNOWN / FREE against the obstacles (not the object)."""
+        from .hand_obstacles import UNKNOWN
+
+        if self.linear is None or not len(frames_world):
+            return np.full(len(frames_world), UNKNOWN)
+        rel = self.placements(finger_joints(self.robot, np.asarray(fingers, float)))
+        return self.convex.states(self.shapes, np.einsum("nij,ngjk->ngik", frames_world, rel))
+
+    def free(self, frame_world: np.ndarray, fingers: np.ndarray, obstacles: bool = True) -> bool:
+        """coal: the hand against the object (fingers opened a little) and, if asked, the obstacles."""
         import coal
 
         req = coal.CollisionRequest()
         margin_open = OPEN_MARGIN[self.robot.end_effector]
-        for margin, obstacles in ((margin_open, self.obstacles[:1]), (0.0, self.obstacles[1:])):
-            if not obstacles:
+        for margin, others in ((margin_open, self.obstacles[:1]), (0.0, self.obstacles[1:] if obstacles else [])):
+            if not others:
                 continue
             rel = self.placements(finger_joints(self.robot, fingers, margin))
-            for gid, t in zip(self.ids, rel):
-                g = self.robot.geom.geometryObjects[gid].geometry
+            for g, t in zip(self.shapes, rel):
                 tf = collision.transform(frame_world @ t)
-                for obj, obj_tf in obstacles:
+                for obj, obj_tf in others:
                     res = coal.CollisionResult()
                     if coal.collide(g, tf, obj, obj_tf, req, res):
                         return False

@@ -1,0 +1,68 @@
+"""The hand against the obstacles, vectorised over the candidate grasps (thesis 3.4.2): the exact
+verdict for most candidates before any coal query.
+
+The hand's geometries are boxes and spheres (palm, finger plates, fingertips). An obstacle is
+taken through the face planes n . x <= d of its convex hull:
+  - free of it: one plane leaves a whole geometry outside (a separating plane: every box corner,
+    or the sphere's centre farther than its radius);
+  - colliding with it (convex obstacles only): a box corner or centre inside, a sphere's centre
+    inside, or a sphere crossing the nearest plane at a point of the obstacle;
+  - otherwise unknown: coal decides (reach.HandChecker.free).
+"""
+from __future__ import annotations
+
+import coal
+import numpy as np
+import trimesh
+
+TOL = 1e-9                                  # m: a contact closer than this is left to coal
+CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)] + [[0, 0, 0]], float)
+COLLIDES, UNKNOWN, FREE = -1, 0, 1
+
+
+class ConvexObstacles:
+    """The obstacles [(name, vertices, faces, 4x4 pose)] as face planes in the world."""
+
+    def __init__(self, obstacles):
+        self.planes = []                    # (normals (F, 3), offsets (F,), convex)
+        for _, v, f, pose in obstacles:
+            mesh = trimesh.Trimesh(v, f, process=False)
+            hull = mesh.convex_hull
+            hull.apply_transform(np.asarray(pose, float))
+            n = hull.face_normals
+            d = np.einsum("ij,ij->i", n, hull.vertices[hull.faces[:, 0]])
+            _, keep = np.unique(np.round(np.c_[n, d], 9), axis=0, return_index=True)  # coplanar triangles
+            self.planes.append((n[keep], d[keep], bool(mesh.is_convex)))
+
+    def states(self, shapes, poses: np.ndarray) -> np.ndarray:
+        """(N,) COLLIDES, UNKNOWN or FREE of every obstacle, for hand geometries `shapes` (coal
+        geometries) at world poses (N, G, 4, 4)."""
+        out = np.full(len(poses), FREE)
+        for normals, offsets, convex in self.planes:
+            hit = np.zeros(len(poses), bool)
+            clear = np.ones(len(poses), bool)
+            for g, shape in enumerate(shapes):
+                h, c = _geometry(shape, poses[:, g], normals, offsets)
+                hit |= h & convex
+                clear &= c
+            out = np.where(hit, COLLIDES, np.where(clear | (out == COLLIDES), out, UNKNOWN))
+        return out
+
+
+def _geometry(shape, pose, normals, offsets):
+    """(colliding, free) of one hand geometry at poses (N, 4, 4) against one hull."""
+    rot, t = pose[:, :3, :3], pose[:, :3, 3]
+    if isinstance(shape, coal.Box):
+        pts = np.einsum("nij,kj->nki", rot, CORNERS * shape.halfSide) + t[:, None]
+        s = pts @ normals.T - offsets                                   # (N, 9, F)
+        return (s < -TOL).all(2).any(1), (s.min(1) > TOL).any(1)
+    if isinstance(shape, coal.Sphere):
+        r = shape.radius
+        s = t @ normals.T - offsets                                     # (N, F)
+        near = s.argmax(1)
+        foot = t - s[np.arange(len(t)), near, None] * normals[near]     # on the nearest plane
+        on_face = (foot @ normals.T - offsets <= TOL).all(1)
+        smax = s.max(1)
+        return (smax < -TOL) | (on_face & (smax < r - TOL)), smax > r + TOL
+    n = len(pose)
+    return np.zeros(n, bool), np.zeros(n, bool)
