@@ -18,7 +18,9 @@ import rclpy
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
+                       qos_profile_services_default)
+from rclpy.service_introspection import ServiceIntrospectionState
 from rclpy.task import Future
 
 from imap_interfaces.msg import ActivityInfo, GenomState, TaskInfo
@@ -125,15 +127,21 @@ class Module:
         for service in component.services:
             handler = self._activity_handler(service) if isinstance(service, Activity) \
                 else self._control_handler(service)
-            self.node.create_service(service.type, f"~/{service.name}", handler, callback_group=group)
-        self.node.create_service(AbortActivity, "~/abort_activity", self._abort_activity,
-                                 callback_group=group)
-        self.node.create_service(Kill, "~/kill", self._kill, callback_group=group)
+            self._introspect(self.node.create_service(service.type, f"~/{service.name}", handler,
+                                                      callback_group=group))
+        self._introspect(self.node.create_service(AbortActivity, "~/abort_activity",
+                                                  self._abort_activity, callback_group=group))
+        self._introspect(self.node.create_service(Kill, "~/kill", self._kill, callback_group=group))
         self._last_state = 0.0
         self.node.create_timer(0.1, self._publish_state_if_due, callback_group=group)
         for task in self._tasks.values():
             task.start()
         self.publish_state()
+
+    def _introspect(self, service) -> None:
+        """Every request and reply also goes out on `<service>/_service_event` (recorded in bags)."""
+        service.configure_introspection(self.node.get_clock(), qos_profile_services_default,
+                                        ServiceIntrospectionState.CONTENTS)
 
     # ports -------------------------------------------------------------------------------------
     def write(self, poster: str, msg) -> None:

@@ -33,6 +33,15 @@ def parser() -> argparse.ArgumentParser:
                    help="set a module parameter, e.g. -p qarm.time_scale:=4.0")
     u.add_argument("--timeout", type=float, default=60.0, help="s to wait for modules to answer")
 
+    r = sub.add_parser("record", help="record posters and requests: imap record bags/run.mcap")
+    r.add_argument("file")
+    r.add_argument("--duration", type=float, default=None, help="s to record (default: until Ctrl-C)")
+    r.add_argument("--topics", nargs="+", default=None, help="only these topics (default: all)")
+
+    b = sub.add_parser("bag", help="recorded runs: imap bag info bags/run.mcap")
+    b.add_argument("action", choices=["info"])
+    b.add_argument("file")
+
     w = sub.add_parser("wait", help="wait until modules answer: imap wait gp qarm")
     w.add_argument("modules", nargs="+")
     w.add_argument("--timeout", type=float, default=30.0)
@@ -47,6 +56,10 @@ def main(argv=None) -> int:
         from .echo import run
     elif args.verb == "list":
         from .listing import run
+    elif args.verb == "record":
+        from .record import run
+    elif args.verb == "bag":
+        from .baginfo import run
     elif args.verb == "up":
         from .up import run
     else:

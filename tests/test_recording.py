@@ -1,0 +1,117 @@
+"""Recorded runs: `imap record` writes the rosbag2 MCAP layout; mcap-ros2-support reads it back."""
+import os
+import signal
+import subprocess
+import threading
+import time
+
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.serialization import deserialize_message, serialize_message
+
+from genom.msgconv import import_type
+from helpers import Graph
+from imap_interfaces.srv import SetValue, Wait
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def decode(schema, data):
+    return DecoderFactory().decoder_for("cdr", schema)(data)
+
+
+def test_objects_definition_decodes_with_mcap_ros2():
+    """The poster with the deepest type (meshes, poses, headers) round-trips through the schema."""
+    from mcap.records import Schema
+
+    from imap_cli.msgdefs import full_text
+    from imap_interfaces.msg import ObjectModel, Objects
+    from imap_robots import mesh_msg
+
+    text = full_text("imap_interfaces/msg/Objects")
+    assert "\nMSG: imap_interfaces/ObjectModel\n" in text and "\nMSG: shape_msgs/MeshTriangle\n" in text
+    msg = Objects(objects=[ObjectModel(id="cube", mass=0.2, mesh=mesh_msg.from_arrays(
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]]), inertia=[float(i) for i in range(9)])])
+    out = decode(Schema(id=1, name="imap_interfaces/msg/Objects", encoding="ros2msg", data=text.encode()),
+                 serialize_message(msg))
+    assert out.objects[0].id == "cube" and out.objects[0].mesh.triangles[0].vertex_indices == [0, 1, 2]
+    assert list(out.objects[0].inertia) == list(range(9))
+
+
+class Recorder:
+    """`imap record FILE` as a process; `seen(topic)` once it subscribed to that topic."""
+
+    def __init__(self, path):
+        self.proc = subprocess.Popen(["imap", "record", path], stdout=subprocess.PIPE,
+                                     stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        self.lines = []
+        threading.Thread(target=lambda: [self.lines.append(line) for line in self.proc.stdout],
+                         daemon=True).start()
+
+    def wait_for(self, *topics, timeout=20.0):
+        deadline = time.monotonic() + timeout
+        while not all(any(f"+ {t} " in line for line in self.lines) for t in topics):
+            assert time.monotonic() < deadline, "recorder did not subscribe:\n" + "".join(self.lines)
+            time.sleep(0.05)
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+        try:
+            return self.proc.wait(timeout=10)
+        finally:
+            if self.proc.poll() is None:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+                self.proc.wait()
+
+
+def test_record_a_demo_run_with_posters_requests_replies_and_qos(client, tmp_path):
+    path = str(tmp_path / "run.mcap")
+    with Graph(os.path.join(ROOT, "graphs", "demo.yaml")):
+        rec = Recorder(path)
+        try:
+            rec.wait_for("/demo/genom_state", "/demo/value", "/demo/wait/_service_event",
+                         "/demo/set_value/_service_event")
+            assert client.call(Wait, "/demo/wait", duration=0.2).success
+            assert client.call(SetValue, "/demo/set_value", value=2.5).success
+            time.sleep(0.5)
+        finally:
+            assert rec.stop() == 0, "".join(rec.lines)
+
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_header().profile == "ros2"
+        summary = reader.get_summary()
+        channels = {c.topic: c for c in summary.channels.values()}
+        schemas = summary.schemas
+        assert all(s.encoding == "ros2msg" and s.data for s in schemas.values())
+        assert all(c.message_encoding == "cdr" for c in channels.values())
+        qos = yaml.safe_load(channels["/demo/genom_state"].metadata["offered_qos_profiles"])
+        assert (qos[0]["reliability"], qos[0]["durability"]) == (1, 1)   # reliable, transient local
+        assert channels["/demo/genom_state"].metadata["topic_type_hash"].startswith("RIHS01_")
+        events, values, states = [], [], []
+        for schema, channel, message in reader.iter_messages():
+            if channel.topic.endswith("/_service_event"):  # mcap-ros2's parser refuses '_' in type
+                events.append((channel.topic, deserialize_message(message.data, import_type(schema.name))))
+            elif channel.topic == "/demo/value":
+                values.append(decode(schema, message.data).data)
+            elif channel.topic == "/demo/genom_state":
+                states.append(decode(schema, message.data))
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert 2.5 in values and states and all(s.module == "demo" for s in states)
+    waits = [e for t, e in events if t == "/demo/wait/_service_event"]
+    assert [e.info.event_type for e in waits] == [1, 2]          # REQUEST_RECEIVED, RESPONSE_SENT
+    assert waits[0].request[0].duration == 0.2 and waits[1].response[0].success
+    sets = [e for t, e in events if t == "/demo/set_value/_service_event"]
+    assert sets[1].response[0].value == 2.5
+    bag = yaml.safe_load(meta["rosbag2"]["serialized_metadata"])
+    assert bag["version"] == 8 and bag["storage_identifier"] == "mcap"
+    counts = {t["topic_metadata"]["name"]: t["message_count"] for t in bag["topics_with_message_count"]}
+    assert counts["/demo/wait/_service_event"] == 2 and bag["message_count"] == sum(counts.values())
+
+    info = subprocess.run(["imap", "bag", "info", path], capture_output=True, text=True, timeout=30)
+    assert info.returncode == 0, info.stderr
+    lines = {line.split()[0]: line.split()[1:] for line in info.stdout.splitlines() if line.startswith("  /")}
+    assert lines["/demo/wait/_service_event"] == ["imap_interfaces/srv/Wait_Event", "2"]
+    assert lines["/demo/value"][0] == "std_msgs/msg/Float64" and "Duration:" in info.stdout
