@@ -180,6 +180,20 @@ def objmod_graph():
         yield graph
 
 
+@pytest.fixture(scope="module")
+def state_pub(client):
+    """A /qarm/state publisher on a node of its own, never spun: destroying an entity of the
+    client's node while its executor thread waits would break that thread."""
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from helpers import LATCHED
+
+    node = Node(f"objmod_test_qarm_{os.getpid()}")
+    yield node.create_publisher(JointState, "/qarm/state", LATCHED)
+    node.destroy_node()
+
+
 def poster(client, where=lambda m: True, timeout=10.0):
     from imap_interfaces.msg import Objects
 
@@ -242,51 +256,45 @@ def test_load_object_and_set_pose_republish_the_world(objmod_graph, client, tmp_
     np.testing.assert_array_equal(pose_of(moved["mug"]), pose_of(objects["mug"]))  # the others stay
 
 
-def test_attached_mug_follows_the_published_robot_state_until_detached(objmod_graph, client):
+def test_attached_mug_follows_the_published_robot_state_until_detached(objmod_graph, client, state_pub):
     from sensor_msgs.msg import JointState
 
-    from helpers import LATCHED
     from imap_interfaces.srv import Attach, Detach
     from imap_robots import load, mesh_msg
 
     reload_kitchen(client)
     robot = load("gripper3")
-    state_pub = client.node.create_publisher(JointState, "/qarm/state", LATCHED)
-    try:
-        q = robot.neutral()
-        state_pub.publish(JointState(name=list(robot.names), position=q.tolist()))
-        time.sleep(0.3)
-        mug0 = pose_of(by_id(poster(client))["mug"])
-        reply = client.call(Attach, "/objmod/attach", id="mug")
-        assert reply.success, reply.detail
-        offset = mesh_msg.pose_matrix(reply.object_in_tool)
-        np.testing.assert_allclose(robot.frame_pose(q, "tool") @ offset, mug0, atol=1e-9)
+    q = robot.neutral()
+    state_pub.publish(JointState(name=list(robot.names), position=q.tolist()))
+    time.sleep(0.3)
+    mug0 = pose_of(by_id(poster(client))["mug"])
+    reply = client.call(Attach, "/objmod/attach", id="mug")
+    assert reply.success, reply.detail
+    offset = mesh_msg.pose_matrix(reply.object_in_tool)
+    np.testing.assert_allclose(robot.frame_pose(q, "tool") @ offset, mug0, atol=1e-9)
 
-        q1 = q.copy()
-        q1[robot.index["base_x"]] += 0.5
-        q1[robot.index["j1"]] += 0.4
-        state_pub.publish(JointState(name=list(robot.names), position=q1.tolist()))
-        expected = robot.frame_pose(q1, "tool") @ offset
-        followed = poster(client, lambda m: np.allclose(pose_of(by_id(m)["mug"]), expected, atol=1e-6))
-        assert by_id(followed)["living_table"].pose == by_id(poster(client))["living_table"].pose
+    q1 = q.copy()
+    q1[robot.index["base_x"]] += 0.5
+    q1[robot.index["j1"]] += 0.4
+    state_pub.publish(JointState(name=list(robot.names), position=q1.tolist()))
+    expected = robot.frame_pose(q1, "tool") @ offset
+    followed = poster(client, lambda m: np.allclose(pose_of(by_id(m)["mug"]), expected, atol=1e-6))
+    assert by_id(followed)["living_table"].pose == by_id(poster(client))["living_table"].pose
 
-        reply = client.call(Detach, "/objmod/detach", id="mug")
-        assert reply.success, reply.detail
-        np.testing.assert_allclose(mesh_msg.pose_matrix(reply.pose), expected, atol=1e-6)
-        q2 = q1.copy()
-        q2[robot.index["base_x"]] -= 0.3
-        state_pub.publish(JointState(name=list(robot.names), position=q2.tolist()))
-        time.sleep(0.5)                                   # several follow periods: the mug stays
-        np.testing.assert_allclose(pose_of(by_id(poster(client))["mug"]), expected, atol=1e-6)
-    finally:
-        client.node.destroy_publisher(state_pub)
+    reply = client.call(Detach, "/objmod/detach", id="mug")
+    assert reply.success, reply.detail
+    np.testing.assert_allclose(mesh_msg.pose_matrix(reply.pose), expected, atol=1e-6)
+    q2 = q1.copy()
+    q2[robot.index["base_x"]] -= 0.3
+    state_pub.publish(JointState(name=list(robot.names), position=q2.tolist()))
+    time.sleep(0.5)                                   # several follow periods: the mug stays
+    np.testing.assert_allclose(pose_of(by_id(poster(client))["mug"]), expected, atol=1e-6)
 
 
-def test_refusals_leave_the_world_unchanged_and_the_module_running(objmod_graph, client, tmp_path):
+def test_refusals_leave_the_world_unchanged_and_the_module_running(objmod_graph, client, state_pub, tmp_path):
     from geometry_msgs.msg import Pose
     from sensor_msgs.msg import JointState
 
-    from helpers import LATCHED
     from imap_interfaces.srv import Attach, Detach, LoadObject, LoadScene, SetObjectPose
 
     reload_kitchen(client)
@@ -313,18 +321,14 @@ def test_refusals_leave_the_world_unchanged_and_the_module_running(objmod_graph,
     for srv, name, fields, exception in refused:
         reply = client.call(srv, f"/objmod/{name}", **fields)
         assert (reply.success, reply.exception) == (False, exception), (name, fields, reply.detail)
-    state_pub = client.node.create_publisher(JointState, "/qarm/state", LATCHED)
-    try:
-        state_pub.publish(JointState(name=["base_x"], position=[0.0]))
-        time.sleep(0.3)
-        assert client.call(Attach, "/objmod/attach", id="mug").success
-        for srv, name, fields in [(SetObjectPose, "set_object_pose", dict(id="mug")),
-                                  (LoadObject, "load_object", dict(id="mug", source="box:0.1,0.1,0.1")),
-                                  (LoadScene, "load_scene", dict(path=KITCHEN)),
-                                  (Attach, "attach", dict(id="mug"))]:
-            reply = client.call(srv, f"/objmod/{name}", **fields)
-            assert (reply.success, reply.exception) == (False, "objmod::attached"), (name, reply.detail)
-        assert client.call(Detach, "/objmod/detach", id="mug").success
-    finally:
-        client.node.destroy_publisher(state_pub)
+    state_pub.publish(JointState(name=["base_x"], position=[0.0]))
+    time.sleep(0.3)
+    assert client.call(Attach, "/objmod/attach", id="mug").success
+    for srv, name, fields in [(SetObjectPose, "set_object_pose", dict(id="mug")),
+                              (LoadObject, "load_object", dict(id="mug", source="box:0.1,0.1,0.1")),
+                              (LoadScene, "load_scene", dict(path=KITCHEN)),
+                              (Attach, "attach", dict(id="mug"))]:
+        reply = client.call(srv, f"/objmod/{name}", **fields)
+        assert (reply.success, reply.exception) == (False, "objmod::attached"), (name, reply.detail)
+    assert client.call(Detach, "/objmod/detach", id="mug").success
     assert world_summary(poster(client)) == before
