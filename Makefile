@@ -9,7 +9,7 @@ test: setup
 	@bash tools/test.sh $(PYTEST_ARGS)
 
 demo: setup
-	@bash tools/demo.sh
+	@bash tools/demo.sh $(ARGS)
 
 # Re-resolve requirements.in into the full lock requirements.txt (needs network to PyPI).
 lock:

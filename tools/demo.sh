@@ -1,13 +1,9 @@
 #!/usr/bin/env bash
-# make demo: for now, the kit's demo module started with `imap up`, called and echoed by the CLI.
+# make demo: the pick-and-place of thesis 2.3 across every module, recorded to bags/ (imap demo).
+# Options after `make demo ARGS="..."`, e.g. ARGS="--object mug --y 1.8 --seed 3"; see `imap demo -h`.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 set +u; source "$root/env.sh"; set -u  # colcon scripts use unset variables
-export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 1 ))}"
-imap up "$root/graphs/demo.yaml" & up=$!
-trap 'kill -INT $up 2>/dev/null; wait $up 2>/dev/null || true' EXIT
-imap wait demo
-imap call /demo/set_value '{value: 42.0}'
-imap echo /demo/value
-imap call /demo/wait '{duration: 0.5}'
-imap call /demo/set_value '{value: 1000.0}' || echo "(refused, as it should be)"
+export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-$(( (RANDOM % 100) + 101 ))}"
+cd "$root"
+exec imap demo "$@"

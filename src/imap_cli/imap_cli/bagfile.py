@@ -14,6 +14,7 @@ from mcap.writer import CompressionType, Writer
 from .msgdefs import full_text
 
 METADATA_VERSION = 8   # rosbag2 in Jazzy: QoS policies written as integers
+CHUNK = 8 << 20        # bytes: large chunks let zstd find the repeated meshes of /objmod/objects
 
 
 def _duration(d) -> dict:
@@ -36,7 +37,7 @@ class BagWriter:
     def __init__(self, path: str):
         self.path = path
         self._file = open(path, "wb")
-        self._mcap = Writer(self._file, compression=CompressionType.ZSTD)
+        self._mcap = Writer(self._file, compression=CompressionType.ZSTD, chunk_size=CHUNK)
         self._mcap.start(profile="ros2", library="imap record (rosbag2 mcap layout)")
         self._schemas: dict[str, int] = {}
         self.topics: dict[str, dict] = {}   # name -> {channel, type, qos, hash, count}

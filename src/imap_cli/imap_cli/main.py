@@ -45,6 +45,21 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("action", choices=["info"])
     b.add_argument("file")
 
+    d = sub.add_parser("demo", help="pick-and-place end to end, recorded: imap demo --object soup_can")
+    d.add_argument("--object", default="soup_can")
+    d.add_argument("--support", default="kitchen_table", help="where to place it (a support of the scene)")
+    d.add_argument("--x", type=float, default=0.0, help="near this point of the support (world x, y)")
+    d.add_argument("--y", type=float, default=1.75)
+    d.add_argument("--scene", default="scenes/kitchen.yaml")
+    d.add_argument("--end-effector", default="gripper3")
+    d.add_argument("--seed", type=int, default=1)
+    d.add_argument("--time-scale", type=float, default=4.0, help="simulated robot time per wall second")
+    d.add_argument("--follow-period", type=float, default=0.25, help="s between ObjMod's updates of a held object")
+    d.add_argument("--bag", default="bags/pick_and_place.mcap")
+    d.add_argument("--json", default=None, help="also write the summary here")
+    d.add_argument("--log", default=None, help="the modules' output (default ros_ws/log/demo.log)")
+    d.add_argument("--timeout", type=float, default=180.0)
+
     w = sub.add_parser("wait", help="wait until modules answer: imap wait gp qarm")
     w.add_argument("modules", nargs="+")
     w.add_argument("--timeout", type=float, default=30.0)
@@ -65,6 +80,8 @@ def main(argv=None) -> int:
         from .baginfo import run
     elif args.verb == "up":
         from .up import run
+    elif args.verb == "demo":
+        from .demo import run
     elif args.verb == "fsm":
         from imap_node.fsm import MACHINES, render
 

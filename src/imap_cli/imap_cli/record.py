@@ -13,6 +13,7 @@ import sys
 import time
 
 import rclpy
+import rclpy.executors
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from genom.msgconv import import_type
@@ -21,7 +22,8 @@ from .bagfile import BagWriter, qos_yaml
 from .graph import cli_node
 
 IGNORED = ("/rosout", "/parameter_events")
-DISCOVERY_PERIOD = 0.2  # s between looks for new topics
+DISCOVERY_PERIOD = 0.5  # s between looks for new topics
+DRAIN = 0.3             # s of messages still taken after the stop
 
 
 def subscription_qos(infos) -> QoSProfile:
@@ -58,6 +60,13 @@ def discover(node, bag: BagWriter, wanted) -> list[str]:
     return new
 
 
+def _drain(executor, seconds: float) -> None:
+    """Handle every message that arrives for `seconds` (one spin handles one message)."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.005)
+
+
 def run(args) -> int:
     stop = {"now": False}
     signal.signal(signal.SIGTERM, lambda *_: stop.update(now=True))
@@ -66,6 +75,8 @@ def run(args) -> int:
     wanted = set(args.topics or [])
     end = None if args.duration is None else time.monotonic() + args.duration
     print(f"imap record: recording to {args.file} (Ctrl-C to stop)", flush=True)
+    executor = rclpy.executors.SingleThreadedExecutor()
+    executor.add_node(node)
     try:
         next_look = 0.0
         while rclpy.ok() and not stop["now"] and (end is None or time.monotonic() < end):
@@ -73,10 +84,14 @@ def run(args) -> int:
                 for name in discover(node, bag, wanted):
                     print(f"imap record: + {name} [{bag.topics[name]['type']}]", flush=True)
                 next_look = time.monotonic() + DISCOVERY_PERIOD
-            rclpy.spin_once(node, timeout_sec=0.02)
+            _drain(executor, 0.05)
     except KeyboardInterrupt:
         pass
     finally:
+        try:
+            _drain(executor, DRAIN)   # what is on its way when asked to stop
+        except Exception:
+            pass
         bag.close()
         node.destroy_node()
         rclpy.try_shutdown()

@@ -198,6 +198,7 @@ def _record(a, row, flag, seconds, exception, detail):
 
 def _finish(a):
     a.rep.final_pose = _object_pose(a)
+    a.rep.target_pose = a.local.target
     a.rep.calls = list(a.ids.state.calls)
     a.ids.state.state = "done" if a.local.state == "done" else a.local.state.lstrip("!")
     a.write("state", a.ids.state)

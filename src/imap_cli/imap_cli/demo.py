@@ -1,0 +1,121 @@
+"""`imap demo`: the pick-and-place of thesis 2.3 / 5.4, end to end, every module a process.
+
+Starts the graph (graphs/imap.yaml: qarm, xarm, fingm, gp, objmod with the scene, imap), records
+the run (`imap record`, rosbag2 MCAP), asks the supervisor for /imap/pick_and_place, prints each
+operator with its flag and time and a summary (planning vs execution), stops everything, and
+succeeds only if the object ends at the target pose (within 1 cm and 5 degrees).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+POS_TOL, ANGLE_TOL = 0.01, math.radians(5.0)
+PLANNING = {"SP_op", "SG_op", "CT_op", "PP_op", "choose"}
+
+
+def _angle(p, q) -> float:
+    a, b = p.orientation, q.orientation
+    return 2 * math.acos(min(1.0, abs(a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w)))
+
+
+def _distance(p, q) -> float:
+    a, b = p.position, q.position
+    return math.dist((a.x, a.y, a.z), (b.x, b.y, b.z))
+
+
+def _start(cmd, log):
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, text=True)
+
+
+def _stop(proc, grace: float = 15.0):
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=grace)
+        except subprocess.TimeoutExpired:
+            pass
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    proc.wait()
+
+
+def run(args) -> int:
+    import rclpy
+
+    from imap_interfaces.srv import PickAndPlace
+
+    from .graph import cli_node, spin_until
+    from .up import wait_ready
+
+    root = os.environ.get("IMAP_ROOT", os.getcwd())
+    graph = os.path.join(root, "graphs", "imap.yaml")
+    log_path = args.log or os.path.join(root, "ros_ws", "log", "demo.log")
+    os.makedirs(os.path.dirname(log_path), exist_ok=True)
+    os.makedirs(os.path.dirname(os.path.abspath(args.bag)), exist_ok=True)
+    log = open(log_path, "w")
+    t0 = time.monotonic()
+    params = [f"qarm.time_scale:={args.time_scale}", f"objmod.scene:={os.path.abspath(args.scene)}",
+              f"objmod.follow_period:={args.follow_period}"]
+    up = _start(["imap", "up", graph] + [x for p in params for x in ("-p", p)], log)
+    recorder = None
+    try:
+        if wait_ready(["qarm", "xarm", "fingm", "gp", "objmod", "imap"], 60.0):
+            print("imap demo: the graph did not come up (see " + log_path + ")", file=sys.stderr)
+            return 1
+        recorder = _start(["imap", "record", args.bag], log)
+        time.sleep(1.5)   # the recorder discovers the topics (latched posters come with their value)
+        node = cli_node("demo")
+        client = node.create_client(PickAndPlace, "/imap/pick_and_place")
+        if not spin_until(node, client.service_is_ready, 30.0):
+            print("imap demo: /imap/pick_and_place did not appear", file=sys.stderr)
+            return 1
+        req = PickAndPlace.Request(object_id=args.object, support_id=args.support, seed=args.seed,
+                                   end_effector=args.end_effector)
+        req.target.position.x, req.target.position.y = args.x, args.y
+        req.target.orientation.w = 1.0
+        print(f"imap demo: pick {args.object} and place it on {args.support} near ({args.x}, {args.y}) "
+              f"[scene {os.path.relpath(args.scene, root)}, seed {args.seed}, time scale {args.time_scale}]")
+        t_task = time.monotonic()
+        future = client.call_async(req)
+        if not spin_until(node, future.done, args.timeout):
+            print(f"imap demo: no reply in {args.timeout} s", file=sys.stderr)
+            return 1
+        rep = future.result()
+        task = time.monotonic() - t_task
+        time.sleep(1.0)   # the last posters and replies reach the recorder
+    finally:
+        if recorder is not None:
+            _stop(recorder)
+        _stop(up)
+        log.close()
+        rclpy.try_shutdown()
+    print(f"{'state':<14} {'operator':<8} {'flag':<5} {'s':>7}  detail")
+    for c in rep.calls:
+        note = c.exception + (": " if c.exception and c.detail else "") + c.detail
+        print(f"{c.state:<14} {c.name:<8} {str(c.flag).lower():<5} {c.seconds:7.2f}  {note[:90]}")
+    planning = sum(c.seconds for c in rep.calls if c.name in PLANNING)
+    motion = sum(c.seconds for c in rep.calls if c.name not in PLANNING)
+    d, ang = _distance(rep.final_pose, rep.target_pose), _angle(rep.final_pose, rep.target_pose)
+    ok = rep.success and d <= POS_TOL and ang <= ANGLE_TOL and all(c.flag for c in rep.calls if c.name != "choose")
+    wall = time.monotonic() - t0
+    p = rep.final_pose.position
+    print(f"task: {'done' if rep.success else rep.exception + ': ' + rep.detail} in {task:.1f} s "
+          f"(planning {planning:.1f} s, execution {motion:.1f} s); whole demo {wall:.1f} s")
+    print(f"object at ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}): {d * 1000:.1f} mm and {math.degrees(ang):.2f} deg "
+          f"from the target -> {'OK' if ok else 'FAILED'}; recorded {args.bag}")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"success": bool(rep.success), "exception": rep.exception, "ok": ok, "distance": d,
+                       "angle": ang, "task_seconds": task, "wall_seconds": wall, "planning_seconds": planning,
+                       "execution_seconds": motion, "bag": args.bag,
+                       "calls": [{"state": c.state, "name": c.name, "flag": c.flag, "seconds": c.seconds,
+                                  "exception": c.exception} for c in rep.calls]}, f, indent=1)
+    return 0 if ok else 1
