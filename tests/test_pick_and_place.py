@@ -1,0 +1,112 @@
+"""The pick-and-place task of thesis 2.3 end to end across every module (imap_node's machine, Fig. 2.3):
+the demo run (graph, recorder, supervisor), its bag, and an unreachable target."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.serialization import deserialize_message
+
+from helpers import ClientNode, Graph
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+OPERATOR_STATES = ["placements", "grasps", "compatibility", "transit", "approach", "close", "attach",
+                   "transfer", "carry", "open", "detach", "retreat", "leave"]
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo")
+    bag, summary = str(out / "run.mcap"), str(out / "summary.json")
+    run = subprocess.run(["imap", "demo", "--bag", bag, "--json", summary, "--log", str(out / "demo.log"),
+                          "--seed", "1"], cwd=ROOT, capture_output=True, text=True, timeout=170)
+    return run, bag, json.load(open(summary)) if os.path.exists(summary) else None
+
+
+def test_the_soup_can_ends_on_the_kitchen_table_and_every_operator_flag_is_true(demo):
+    run, _, summary = demo
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert summary["success"] and summary["ok"]
+    assert summary["distance"] <= 0.01 and summary["angle"] <= math.radians(5)
+    states = [c["state"] for c in summary["calls"]]
+    # a grasp may be refused (CT_op / PP_op false -> next_grasp) before one works: the last of each
+    assert [s for s in states if s != "next_grasp"][-len(OPERATOR_STATES) + 2:] == OPERATOR_STATES[2:]
+    last = {c["state"]: c for c in summary["calls"]}
+    assert all(last[s]["flag"] for s in OPERATOR_STATES), summary["calls"]
+    assert "OK" in run.stdout and "planning" in run.stdout
+
+
+def test_the_recorded_bag_holds_posters_requests_and_replies(demo):
+    _, bag, summary = demo
+    assert os.path.getsize(bag) < 5e6
+    decoders, topics, events = DecoderFactory(), {}, {}
+    from imap_interfaces.srv import PickAndPlace
+
+    with open(bag, "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_header().profile == "ros2"
+        for schema, channel, message in reader.iter_messages():
+            assert schema.encoding == "ros2msg" and channel.message_encoding == "cdr"
+            assert "offered_qos_profiles" in channel.metadata
+            topics[channel.topic] = topics.get(channel.topic, 0) + 1
+            if channel.topic == "/imap/pick_and_place/_service_event":
+                ev = deserialize_message(message.data, PickAndPlace.Event)
+                events.setdefault("pick", []).append(ev)
+            elif channel.topic in ("/imap/state", "/qarm/state", "/objmod/objects"):
+                last = decoders.decoder_for("cdr", schema)(message.data)
+                events[channel.topic] = last
+    for poster in ("/imap/state", "/qarm/state", "/objmod/objects", "/gp/path", "/xarm/trajectory"):
+        assert topics.get(poster), f"{poster} not recorded: {sorted(topics)}"
+    for request in ("/gp/plan_grasp_set", "/gp/check_compatibility", "/gp/plan_path", "/xarm/track_path",
+                    "/fingm/close", "/objmod/attach", "/objmod/detach"):
+        assert topics.get(f"{request}/_service_event", 0) >= 2, request   # request and reply
+    pick = events["pick"]
+    assert [len(e.request) for e in pick] == [1, 0] and pick[1].response[0].success
+    assert pick[0].request[0].object_id == "soup_can"
+    final_state = events["/imap/state"]
+    assert final_state.state == "done" and all(c.flag for c in final_state.calls if c.name != "choose")
+    can = next(o for o in events["/objmod/objects"].objects if o.id == "soup_can")
+    assert abs(can.pose.position.y - 1.67) < 0.05 and len(events["/qarm/state"].position) == 11
+
+
+def test_an_unreachable_target_ends_with_needs_regrasp_and_nothing_moved():
+    from imap_interfaces.msg import Objects
+    from imap_interfaces.srv import PickAndPlace
+    from sensor_msgs.msg import JointState
+
+    with Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "-p", "qarm.time_scale:=4.0"):
+        client = ClientNode()
+        try:
+            before = client.latest(Objects, "/objmod/objects", where=lambda m: any(o.id == "soup_can" for o in m.objects))
+            q0 = np.array(client.latest(JointState, "/qarm/state").position)
+            req = dict(object_id="soup_can", seed=1)
+            reply = client.call(PickAndPlace, "/imap/pick_and_place", timeout=120,
+                                target=_pose(0.0, 1.75, 2.6), **req)   # 2.6 m up: out of the arm's reach
+            assert not reply.success and reply.exception == "imap::needs_regrasp", reply.detail
+            assert [c.name for c in reply.calls][:2] == ["SG_op", "CT_op"]
+            assert not any(c.name in ("PP_op", "xarm", "fingm", "ObjMod") for c in reply.calls)
+            after = client.latest(Objects, "/objmod/objects")
+            pose = {o.id: o.pose for o in after.objects}
+            p0 = next(o.pose for o in before.objects if o.id == "soup_can")
+            assert pose["soup_can"] == p0
+            q1 = np.array(client.latest(JointState, "/qarm/state").position)
+            assert np.abs(q1 - q0).max() < 1e-9
+            bad = client.call(PickAndPlace, "/imap/pick_and_place", timeout=30, object_id="ghost",
+                              target=_pose(0, 0, 1))
+            assert not bad.success and bad.exception == "imap::unknown_object"
+        finally:
+            client.close()
+
+
+def _pose(x, y, z):
+    from geometry_msgs.msg import Pose
+
+    p = Pose()
+    p.position.x, p.position.y, p.position.z, p.orientation.w = float(x), float(y), float(z), 1.0
+    return p
