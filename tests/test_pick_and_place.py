@@ -110,3 +110,32 @@ def _pose(x, y, z):
     p = Pose()
     p.position.x, p.position.y, p.position.z, p.orientation.w = float(x), float(y), float(z), 1.0
     return p
+
+
+def test_aborting_the_task_while_the_robot_moves_stops_the_robot():
+    import time
+
+    from imap_interfaces.msg import GenomState, ImapState
+    from imap_interfaces.srv import AbortActivity, PickAndPlace
+    from sensor_msgs.msg import JointState
+
+    with Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "-p", "qarm.time_scale:=1.0"):
+        client = ClientNode()
+        try:
+            task = client.call_async(PickAndPlace, "/imap/pick_and_place", object_id="soup_can",
+                                     support_id="kitchen_table", target=_pose(0.0, 1.75, 0.72), seed=1)
+            client.latest(ImapState, "/imap/state", timeout=60, where=lambda m: m.state == "approach")
+            time.sleep(0.3)   # the arm is on its way to the can
+            aid = client.latest(GenomState, "/imap/genom_state",
+                                where=lambda m: any(a.request == "pick_and_place" for a in m.activities)).activities[0].id
+            assert client.call(AbortActivity, "/imap/abort_activity", id=aid).success
+            reply = client.wait(task, 30)
+            assert not reply.success and reply.exception == "genom::interrupted"
+            assert client.latest(ImapState, "/imap/state").state == "aborted"
+            time.sleep(1.0)   # qarm decelerates within its limits
+            q1 = np.array(client.latest(JointState, "/qarm/state").position)
+            time.sleep(0.5)
+            q2 = np.array(client.latest(JointState, "/qarm/state").position)
+            assert np.abs(q2 - q1).max() < 1e-6, "the robot still moves after the abort"
+        finally:
+            client.close()
