@@ -139,3 +139,17 @@ def test_aborting_the_task_while_the_robot_moves_stops_the_robot():
             assert np.abs(q2 - q1).max() < 1e-6, "the robot still moves after the abort"
         finally:
             client.close()
+
+
+def test_imap_fsm_prints_the_machine_table():
+    out = subprocess.run(["imap", "fsm", "pick_and_place"], capture_output=True, text=True, timeout=30)
+    assert out.returncode == 0
+    from imap_node.fsm import PICK_AND_PLACE
+
+    rows = [line.split() for line in out.stdout.splitlines()[3:]]
+    assert [(r[0], r[1], r[2]) for r in rows] == [(r.state, r.operator, r.request.split()[0]) for r in PICK_AND_PLACE]
+    names = {r.state for r in PICK_AND_PLACE}
+    assert all(r.on_true in names | {"done"} or r.on_true.startswith("!") for r in PICK_AND_PLACE)
+    assert all(r.on_false in names or r.on_false.startswith("!") for r in PICK_AND_PLACE)
+    bad = subprocess.run(["imap", "fsm", "juggle"], capture_output=True, text=True, timeout=30)
+    assert bad.returncode == 2 and "pick_and_place" in bad.stderr

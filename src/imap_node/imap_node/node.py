@@ -168,7 +168,8 @@ def step(a):
         s.k += 1
         flag = s.k < len(s.grasps)
         _record(a, row, flag, 0.0, "" if flag else "imap::needs_regrasp",
-                f"grasp {s.k + 1} of {len(s.grasps)}" if flag else f"none of the {len(s.grasps)} grasps is compatible")
+                f"grasp {s.k + 1} of {len(s.grasps)}" if flag else
+                f"none of the {len(s.grasps)} grasps is compatible with the target and reachable by a path")
         return _follow(a, row, flag)
     if s.pending is None:
         client, req = request(a, row)
