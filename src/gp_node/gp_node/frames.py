@@ -41,3 +41,47 @@ def grasp_frames(inertia: Inertia, extents, displacements: int = 2, tilt: float 
     frames[:, :3, :3] = np.tile(rots, (n_off, 1, 1))
     frames[:, :3, 3] = inertia.center + np.repeat(np.array(offsets), n_rot, 0)
     return frames
+
+
+def support_frame_batches(inertia: Inertia, extents, vertices, down, *, tip_clearance: float,
+                          tilt: float = np.radians(10), tilts: int = 2, spins: int = 12,
+                          displacements: int = 3, cone: float = np.radians(60)):
+    """Later grasp frames (Alg. 8 with more orientations and positions), for an object whose first
+    frames gave force-closure grasps that all collided: the approach directions among the six
+    inertial axis directions that point downward (within `cone` of `down`, the world's vertical
+    in the object frame; at least the most downward one), most downward first, so that an object
+    on a support is approached from above; on each, more tilts about X and Y (`tilts` steps of
+    `tilt`), more spins about the axis, and displacements combined along the two other axes
+    (`displacements` steps each way, 1/(2 (displacements + 1)) of the extent apart), nearest
+    the mass centre first. Along the approach axis the frame is displaced back, if needed, so that
+    the fingertip plane stays `tip_clearance` inside the object's far end (the side it stands on
+    when approached from above): the fingertips then clear what it stands on.
+
+    Yields (M, 4, 4) frame arrays, one per position."""
+    extents = np.asarray(extents, dtype=float)
+    down = np.asarray(down, float) / np.linalg.norm(down)
+    base = six_axes(inertia.axes)
+    cosines = base[:, :, 2] @ down
+    order = [a for a in np.argsort(-cosines, kind="stable") if cosines[a] >= np.cos(cone)]
+    order = order or [int(np.argmax(cosines))]
+    angles = [0.0] + [s * k * tilt for k in range(1, tilts + 1) for s in (1, -1)]
+    tilt_rots = [_rot(0, ax) @ _rot(1, ay) for ax, ay in itertools.product(angles, angles)]
+    tilt_rots.sort(key=lambda r: np.arccos(np.clip(r[2, 2], -1, 1)))  # least tilted first
+    spin_rots = np.array([_rot(2, 2 * np.pi * k / spins) for k in range(spins)])
+    grid = np.array([(i, j) for i in range(-displacements, displacements + 1)
+                     for j in range(-displacements, displacements + 1)], float)
+    for a in order:
+        rot0 = base[a]
+        rots = np.einsum("ij,sjk,tkl->stil", rot0, spin_rots, np.array(tilt_rots)).reshape(-1, 3, 3)
+        approach = rot0[:, 2]
+        k = int(np.argmax(np.abs(inertia.axes.T @ approach)))
+        u, v = [inertia.axes[:, j] * extents[j] / (2 * (displacements + 1)) for j in range(3) if j != k]
+        offsets = grid[:, :1] * u + grid[:, 1:] * v
+        offsets = offsets[np.argsort(np.linalg.norm(offsets, axis=1), kind="stable")]
+        far = float(((vertices - inertia.center) @ approach).max())
+        back = max(0.0, tip_clearance - far)
+        for off in offsets:
+            frames = np.repeat(np.eye(4)[None], len(rots), 0)
+            frames[:, :3, :3] = rots
+            frames[:, :3, 3] = inertia.center + off - back * approach
+            yield frames

@@ -21,7 +21,7 @@ from imap_robots.scene import Scene
 
 from . import barrett, gripper3
 from .force_closure import li_force_closure, primitive_wrenches
-from .frames import grasp_frames
+from .frames import grasp_frames, support_frame_batches
 from .hand_obstacles import COLLIDES, UNKNOWN
 from .inertia import Inertia, inertia
 from .l1_batch import l1_qualities
@@ -101,18 +101,37 @@ def candidate_batches(robot, obj: ObjectModel, displacements: int = 2, tilts: in
         yield barrett.contacts(obj.caster, frames, robot, s)
 
 
+TIP_CLEARANCE = gripper3.R_F + 0.002   # m: fingertip centres this far inside the far end (support_frame_batches)
+
+
+def later_batches(robot, obj: ObjectModel, down):
+    """The later candidates (frames.support_frame_batches: approached from above, more tilts,
+    spins and displacements), one batch per frame position. `down`: the world's downward vertical
+    in the object frame. The gripper only (the Barrett hand's spreads and standoffs cover it)."""
+    if robot.end_effector != "gripper3":
+        return
+    for frames in support_frame_batches(obj.inertia, obj.extents, obj.mesh.vertices, down,
+                                        tip_clearance=TIP_CLEARANCE):
+        yield gripper3.contacts(obj.caster, frames)
+
+
 def candidates(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, spins: int = 4):
     return concatenate(list(candidate_batches(robot, obj, displacements, tilts, spins)))
 
 
 def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free_hand=False,
          seed: int = 0, collect: int = 20, friction: float = 0.5, time_budget: float = 0.0,
-         start=None, m: int = 8) -> tuple[list[Grasp], Counts]:
+         start=None, m: int = 8, later: bool = True) -> tuple[list[Grasp], Counts]:
     """Grasps of `obj` at `object_pose` among `obstacles` [(name, v, f, pose)], best first.
 
     As Alg. 7: candidates are taken in generation order (mass centre first, least tilted first)
     through the filters until `collect` grasps pass them all (or the time budget runs out); their
-    quality ranks them. Candidates are generated batch by batch, so that generation stops too."""
+    quality ranks them. Candidates are generated batch by batch, so that generation stops too.
+
+    `later`: if the first frames (Alg. 8's defaults) gave force-closure candidates but none passed
+    the collision and reach filters (an obstacle or the support in the way), the later frames of
+    later_batches (from above, more orientations and positions) are tried too. An object for which
+    no first frame gave a force-closure grasp is left alone (too big or too small for the hand)."""
     t0 = time.perf_counter()
     counts = Counts()
     sec = dict.fromkeys(("generate", "force_closure", "quality", "collision", "reach"), 0.0)
@@ -120,9 +139,14 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
     hand = scene = None
     found = []                                      # (candidate, configuration)
     batches = candidate_batches(robot, obj)
+    down = np.linalg.inv(pose[:3, :3]) @ np.array([0.0, 0.0, -1.0])
+    first = True
     while len(found) < max(1, collect) and not (time_budget and time.perf_counter() - t0 > time_budget):
         ta = time.perf_counter()
         c = next(batches, None)
+        if c is None and first and later and not found and counts.force_closure:
+            first, batches = False, later_batches(robot, obj, down)
+            c = next(batches, None)
         if c is None:
             break
         counts.generated += len(c.valid)
