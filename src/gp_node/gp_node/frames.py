@@ -43,6 +43,27 @@ def grasp_frames(inertia: Inertia, extents, displacements: int = 2, tilt: float 
     return frames
 
 
+def vertical_axes(inertia: Inertia, down, equal: float = 0.05) -> np.ndarray:
+    """The principal axes, with any two of (nearly) equal moments -- a body of revolution, whose
+    principal axes in that plane are any orthogonal pair -- turned in their plane so that one
+    is as close to `down` as the plane allows (a cylinder lying on a table: vertical, not at an
+    arbitrary slant)."""
+    axes = inertia.axes.copy()
+    m = np.abs(inertia.moments)
+    for i, j in ((0, 1), (1, 2), (0, 2)):
+        if abs(m[i] - m[j]) <= equal * max(m[i], m[j]):
+            k = 3 - i - j
+            along = down - (down @ axes[:, k]) * axes[:, k]
+            if np.linalg.norm(along) < 1e-9:
+                break
+            axes[:, i] = along / np.linalg.norm(along)
+            axes[:, j] = np.cross(axes[:, k], axes[:, i]) * np.sign(np.linalg.det(inertia.axes))
+            if np.linalg.det(axes) < 0:
+                axes[:, j] *= -1
+            break
+    return axes
+
+
 def support_frame_batches(inertia: Inertia, extents, vertices, down, *, tip_clearance: float,
                           tilt: float = np.radians(10), tilts: int = 2, spins: int = 12,
                           displacements: int = 3, cone: float = np.radians(60)):
@@ -60,7 +81,8 @@ def support_frame_batches(inertia: Inertia, extents, vertices, down, *, tip_clea
     Yields (M, 4, 4) frame arrays, one per position."""
     extents = np.asarray(extents, dtype=float)
     down = np.asarray(down, float) / np.linalg.norm(down)
-    base = six_axes(inertia.axes)
+    axes = vertical_axes(inertia, down)
+    base = six_axes(axes)
     cosines = base[:, :, 2] @ down
     order = [a for a in np.argsort(-cosines, kind="stable") if cosines[a] >= np.cos(cone)]
     order = order or [int(np.argmax(cosines))]
@@ -74,8 +96,8 @@ def support_frame_batches(inertia: Inertia, extents, vertices, down, *, tip_clea
         rot0 = base[a]
         rots = np.einsum("ij,sjk,tkl->stil", rot0, spin_rots, np.array(tilt_rots)).reshape(-1, 3, 3)
         approach = rot0[:, 2]
-        k = int(np.argmax(np.abs(inertia.axes.T @ approach)))
-        u, v = [inertia.axes[:, j] * extents[j] / (2 * (displacements + 1)) for j in range(3) if j != k]
+        k = int(np.argmax(np.abs(axes.T @ approach)))
+        u, v = [axes[:, j] * extents[j] / (2 * (displacements + 1)) for j in range(3) if j != k]
         offsets = grid[:, :1] * u + grid[:, 1:] * v
         offsets = offsets[np.argsort(np.linalg.norm(offsets, axis=1), kind="stable")]
         far = float(((vertices - inertia.center) @ approach).max())

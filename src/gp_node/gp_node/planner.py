@@ -101,7 +101,7 @@ def candidate_batches(robot, obj: ObjectModel, displacements: int = 2, tilts: in
         yield barrett.contacts(obj.caster, frames, robot, s)
 
 
-TIP_CLEARANCE = gripper3.R_F + 0.002   # m: fingertip centres this far inside the far end (support_frame_batches)
+TIP_CLEARANCE = gripper3.R_F + 0.001   # m: fingertip centres this far inside the far end (support_frame_batches)
 
 
 def later_batches(robot, obj: ObjectModel, down):
