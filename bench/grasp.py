@@ -85,7 +85,15 @@ def run_object(robot, mesh, runs, obstacles):
     hand, _ = plan(robot, obj, np.eye(4), free_hand=True)   # the hand alone, no table
     return dict(time=float(np.median(times)), build=build, grasps=len(grasps), quality=best,
                 facets=len(checked.faces), fits=bool(fits), found=bool(grasps),
-                hand=bool(hand)), ""
+                hand=bool(hand), footprint=footprint_width(checked), height=float(np.ptp(checked.vertices[:, 2])),
+                counts=counts.summary()), ""
+
+
+def footprint_width(mesh) -> float:
+    """The object's narrowest horizontal width as it rests (its footprint's minimal caliper width,
+    1 degree steps): wider than the opening, no closing line across the table spans the object."""
+    a = np.radians(np.arange(180))
+    return float(np.ptp(mesh.convex_hull.vertices[:, :2] @ np.stack([np.cos(a), np.sin(a)]), axis=0).min())
 
 
 def table_for(label, rows):
@@ -109,6 +117,11 @@ def table_for(label, rows):
           f"that fit the opening ({100 * np.mean([r['found'] for r in fit]):.1f}%); hand alone: "
           f"{sum(r['hand'] for r in fit)}/{len(fit)} ({100 * np.mean([r['hand'] for r in fit]):.1f}%); "
           f"{len(rows) - len(ok)} meshes refused")
+    for name, r, _ in rows:
+        if r and r["fits"] and not r["found"]:
+            print(f"   not found on the table: {name}: footprint width {100 * r['footprint']:.1f} cm "
+                  f"(opening {100 * OPENING:.1f}), height {100 * r['height']:.1f} cm, hand alone "
+                  f"{'yes' if r['hand'] else 'no'}; {r['counts']}")
 
 
 def throughput():
