@@ -9,6 +9,8 @@ arm IK, collision of the whole robot) collecting 20 grasps as Alg. 7. Per object
 of the planning time (the object model's mass properties, ray-casting and collision structures
 are built once per mesh and reported apart), the grasps found, the best quality, the facets.
 "hand": a grasp exists for the hand alone (no table, no robot): the object fits the end effector.
+Success is counted among the objects that fit the opening (their smallest inertial extent), and
+among those whose footprint fits it as they stand on the table (narrowest horizontal width).
 Then the filter and quality throughputs. Medians, one core, this machine.
 """
 from __future__ import annotations
@@ -117,6 +119,10 @@ def table_for(label, rows):
           f"that fit the opening ({100 * np.mean([r['found'] for r in fit]):.1f}%); hand alone: "
           f"{sum(r['hand'] for r in fit)}/{len(fit)} ({100 * np.mean([r['hand'] for r in fit]):.1f}%); "
           f"{len(rows) - len(ok)} meshes refused")
+    flat = [r for r in fit if r["footprint"] <= OPENING]
+    print(f"   of those, the ones whose footprint fits the opening as they stand (on a table the hand closes "
+          f"across them; closing over the height puts a fingertip in the table): "
+          f"{sum(r['found'] for r in flat)}/{len(flat)} ({100 * np.mean([r['found'] for r in flat]):.1f}%)")
     for name, r, _ in rows:
         if r and r["fits"] and not r["found"]:
             print(f"   not found on the table: {name}: footprint width {100 * r['footprint']:.1f} cm "
