@@ -255,22 +255,22 @@ class PathPlanner:
         return path
 
 
-def plan_with_ends(planner: PathPlanner, start, goal, start_end=None, goal_end=None, ends_checker=None,
+def plan_with_ends(path_planner: PathPlanner, start, goal, start_end=None, goal_end=None, ends_checker=None,
                    **kw) -> PathResult:
     """A path start -> start_end ~> goal_end -> goal: the two end edges are straight motions (a
     depart or lift, an approach or lowering) checked by `ends_checker` (e.g. without the held object
     that rests on its support there), the middle is planned."""
-    ends_checker = ends_checker or planner.checker
+    ends_checker = ends_checker or path_planner.checker
     a = start if start_end is None else start_end
     b = goal if goal_end is None else goal_end
     for name, (qa, qb) in (("start", (start, a)), ("goal", (b, goal))):
         if qa is None or qb is None:
             raise PathError("gp::no_path", f"the straight motion at the {name} is out of reach")
         if not ends_checker.motion_free(qa, qb, DENSE_RESOLUTION):
-            hit = next(q for q in edge(planner.robot, qa, qb, DENSE_RESOLUTION) if not ends_checker.free(q))
+            hit = next(q for q in edge(path_planner.robot, qa, qb, DENSE_RESOLUTION) if not ends_checker.free(q))
             raise PathError(f"gp::{name}_in_collision", f"the straight motion at the {name}: "
                             + ends_checker.colliding(hit))
-    middle = planner.plan(a, b, **kw)
+    middle = path_planner.plan(a, b, **kw)
     parts = [start[None]] if start_end is not None else []
     parts.append(middle.path)
     if goal_end is not None:

@@ -19,6 +19,19 @@ def mesh_bvh(vertices, faces) -> coal.BVHModelOBBRSS:
     return model
 
 
+def solid(vertices, faces):
+    """An obstacle's coal geometry: its convex hull (a solid: a link wholly inside it collides)
+    when the mesh is convex (boxes: furniture, walls), else its BVH (a surface)."""
+    import trimesh
+
+    if trimesh.Trimesh(vertices, faces).is_convex:
+        points = coal.StdVec_Vec3s()
+        for p in np.asarray(vertices, dtype=float):
+            points.append(p)
+        return coal.Convex.convexHull(points, False, None)
+    return mesh_bvh(vertices, faces)
+
+
 def transform(pose: np.ndarray) -> coal.Transform3s:
     pose = np.asarray(pose, dtype=float)
     return coal.Transform3s(pose[:3, :3].copy(), pose[:3, 3].copy())

@@ -17,7 +17,7 @@ from . import collision
 
 class Scene:
     def __init__(self, robot, obstacles=(), skip=None, attached=None):
-        """obstacles: (name, vertices, faces, 4x4 pose), or (name, coal geometry, None, pose) for a
+        """obstacles: (name, vertices, faces, 4x4 pose; a convex mesh is a solid), or (name, coal geometry, None, pose) for a
         geometry built already; skip: {name: robot joint names whose geometries never count
         against that obstacle}; attached: (name, vertices, faces, 4x4 pose in the tool frame)."""
         self.robot = robot
@@ -39,7 +39,7 @@ class Scene:
                     self.geom.addCollisionPair(pin.CollisionPair(rid, self.attached_id))
             robot_ids.append(self.attached_id)
         for name, v, f, pose in obstacles:
-            shape = v if f is None else collision.mesh_bvh(v, f)
+            shape = v if f is None else collision.solid(v, f)
             obj = pin.GeometryObject(f"obstacle:{name}", 0, 0, pin.SE3(np.asarray(pose, float)), shape)
             gid = self.geom.addGeometryObject(obj)
             self.obstacle_ids[name] = gid
