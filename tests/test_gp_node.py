@@ -83,7 +83,7 @@ def test_refusals_name_their_exception_and_the_module_keeps_serving(gp_graph, cl
         (dict(mesh=mesh, pose=nan_pose), "genom::bad_input"),
         (dict(mesh=bowl, free_hand=True), "gp::not_watertight"),
         (dict(mesh=mesh_msg.from_arrays(big.vertices, big.faces), free_hand=True), "gp::no_grasp"),
-        (dict(mesh=mesh, plan_approach=True), "gp::not_implemented"),
+        (dict(mesh=mesh, plan_approach=True), "gp::no_path"),   # the box at the origin is in the robot
     ]
     for fields, exception in cases:
         reply = client.call(PlanGrasp, "/gp/plan_grasp", timeout=60, **fields)
