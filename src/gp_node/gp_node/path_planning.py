@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from ompl import base as ob
@@ -79,6 +80,20 @@ def _line(qa, qb, step):
     return qa + s * (qb - qa)
 
 
+@lru_cache(maxsize=4096)
+def _coarse_to_fine(n: int) -> np.ndarray:
+    """0..n-1 coarse to fine: every 2^k-th (the largest k first), then every 2^(k-1)-th, ..."""
+    order, seen = [], np.zeros(n, bool)
+    stride = 1 << max(0, n.bit_length() - 1)
+    while stride:
+        for i in range(stride - 1, n, stride):
+            if not seen[i]:
+                seen[i] = True
+                order.append(i)
+        stride //= 2
+    return np.array(order, dtype=np.int64)
+
+
 class Checker:
     """State and motion validity of one scene, batched: the configurations of a motion are checked
     in one call of pinocchio's broadphase (coal's dynamic AABB tree), in C++."""
@@ -101,8 +116,13 @@ class Checker:
     def free(self, q) -> bool:
         return self.all_free(np.asarray(q, float)[None])
 
-    def motion_free(self, qa, qb, step: float = RESOLUTION) -> bool:
-        return self.all_free(edge(self.robot, qa, qb, step))
+    def motion_free(self, qa, qb, step: float = RESOLUTION, both_ways: bool = False) -> bool:
+        """The motion qa -> qb (and qb -> qa) is free at `step`. Its configurations are checked
+        coarse to fine (the same set, reordered): a colliding edge is refuted after a few."""
+        confs = edge(self.robot, qa, qb, step)
+        if both_ways:
+            confs = np.concatenate([confs, edge(self.robot, qb, qa, step)])
+        return self.all_free(confs[_coarse_to_fine(len(confs))])
 
     def path_free(self, path, step: float = DENSE_RESOLUTION):
         """None if every edge of the path is free at `step`, else (edge index, colliding pairs)."""
@@ -159,7 +179,8 @@ class PathPlanner:
         self.base_bounds = base_bounds
         self.roadmaps = {}
         self.timing = {}
-        self.step = RESOLUTION          # (move_base, fixed part of the start) -> (space, si, PRM)
+        self.step = RESOLUTION
+        # roadmaps: (move_base, step, fixed part of the start) -> (space, si, motion, directed (si, motion), PRM)
 
     def _setup(self, space, symmetric: bool = False):
         si = ob.SpaceInformation(space.space)
@@ -171,9 +192,7 @@ class PathPlanner:
             in the direction they are travelled; PRM's undirected roadmap needs both."""
 
             def checkMotion(self, s1, s2, *last_valid):
-                q1, q2 = space.q(s1), space.q(s2)
-                return bool(checker.motion_free(q1, q2, planner.step) and
-                            (not symmetric or checker.motion_free(q2, q1, planner.step)))
+                return bool(checker.motion_free(space.q(s1), space.q(s2), planner.step, symmetric))
 
         motion = Motion(si)
         si.setMotionValidator(motion)
@@ -228,13 +247,14 @@ class PathPlanner:
                 si, motion = self._setup(space, symmetric=True)
                 prm = og.PRM(si)
                 prm.setMaxNearestNeighbors(PRM_NEIGHBOURS)
-                self.roadmaps[key] = (space, si, motion, prm)
-            space, si, motion, algo = self.roadmaps[key]
+                self.roadmaps[key] = (space, si, motion, self._setup(space), prm)
+            space, si, motion, directed, algo = self.roadmaps[key]
             space.start = start
             algo.clearQuery()
         else:
             si, motion = self._setup(space)
             algo = og.RRTConnect(si)
+            directed = si, motion
         pdef = ob.ProblemDefinition(si)
         pdef.setStartAndGoalStates(space.state(start), space.state(goal))
         algo.setProblemDefinition(pdef)
@@ -246,7 +266,9 @@ class PathPlanner:
             raise PathError("gp::no_path", f"{planner} ({'base and arm' if move_base else 'arm only'}): "
                             f"no path in {time.perf_counter() - t0:.2f} s ({status})")
         solution = pdef.getSolutionPath()
-        simplifier = og.PathSimplifier(si)   # shortcuts between vertices, through the motion validator
+        # shortcuts between vertices through the motion validator, in the direction of travel only
+        # (the path is directed; PRM's roadmap edges are checked both ways)
+        simplifier = og.PathSimplifier(directed[0])
         simplifier.reduceVertices(solution)
         simplifier.collapseCloseVertices(solution)
         self.timing["simplify"] = time.perf_counter() - t0 - self.timing["solve"]
