@@ -72,10 +72,12 @@ def test_plan_grasp_with_approach_ends_with_a_straight_approach(imap_graph, clie
     body = np.concatenate([robot.base_idx, robot.arm_idx])   # the fingers close after the path
     grasp = np.array(reply.grasp.configuration.position)
     np.testing.assert_allclose(path[-1, body], grasp[body], atol=1e-9)
-    tool = [robot.frame_pose(q)[:3, 3] for q in path[-2:]]   # the last edge: along the tool's Z
-    step = tool[1] - tool[0]
-    z = mesh_msg.pose_matrix(reply.grasp.grasp_frame)[:3, 2]
-    assert np.linalg.norm(step) == pytest.approx(0.08, abs=1e-3) and step @ z == pytest.approx(0.08, abs=2e-3)
+    frame = mesh_msg.pose_matrix(reply.grasp.grasp_frame)   # the end: straight along the tool's Z
+    rel = np.array([robot.frame_pose(q)[:3, 3] for q in path]) - frame[:3, 3]
+    along = rel @ frame[:3, 2]
+    on_axis = np.linalg.norm(rel - along[:, None] * frame[:3, 2], axis=1) < 1e-3
+    k = len(path) - np.argmin(on_axis[::-1])                 # the trailing configurations on the axis
+    assert along[k] == pytest.approx(-0.08, abs=2e-3) and (np.diff(along[k:]) >= 0).all()   # (pre-shaping: 0)
     posted = client.latest(JointTrajectory, "/gp/path", where=lambda m: len(m.points) == len(path))
     np.testing.assert_allclose([p.positions for p in posted.points], path)
 
@@ -105,9 +107,13 @@ def test_transfer_of_the_mug_to_the_kitchen_table(imap_graph, client):
     in_tool = np.linalg.inv(robot.frame_pose(path[0])) @ mesh_msg.pose_matrix(mug.pose)
     # the robot never touches the furniture; the mug does not between the lift and the lowering
     assert Independent(robot, fixed).path(path) is None
-    assert Independent(robot, fixed, ("mug", v, f, in_tool)).path(path[1:-1]) is None
-    lifted = robot.frame_pose(path[1])[:3, 3] - robot.frame_pose(path[0])[:3, 3]
-    np.testing.assert_allclose(lifted, (0, 0, 0.05), atol=2e-3)
+    tips = np.array([robot.frame_pose(q)[:3, 3] for q in path])
+    vertical = np.linalg.norm(tips[:, :2] - tips[0, :2], axis=1) < 1e-6
+    lift = np.argmin(vertical) - 1                           # the last of the straight-up configurations
+    assert tips[lift, 2] - tips[0, 2] == pytest.approx(0.05, abs=2e-3) and (np.diff(tips[:lift + 1, 2]) > 0).all()
+    lowered = np.linalg.norm(tips[:, :2] - tips[-1, :2], axis=1) < 1e-6
+    lower = len(path) - np.argmin(lowered[::-1])            # the first of the straight-down ones
+    assert Independent(robot, fixed, ("mug", v, f, in_tool)).path(path[lift:lower + 1]) is None
 
 
 def test_stable_placements_on_the_kitchen_table_are_sorted(imap_graph, client):

@@ -13,7 +13,7 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.serialization import deserialize_message
 
-from helpers import ClientNode, Graph
+from helpers import Graph
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OPERATOR_STATES = ["placements", "grasps", "compatibility", "transit", "approach", "close", "attach",
@@ -75,33 +75,29 @@ def test_the_recorded_bag_holds_posters_requests_and_replies(demo):
     assert abs(can.pose.position.y - 1.67) < 0.05 and len(events["/qarm/state"].position) == 11
 
 
-def test_an_unreachable_target_ends_with_needs_regrasp_and_nothing_moved():
+def test_an_unreachable_target_ends_with_needs_regrasp_and_nothing_moved(client):
     from imap_interfaces.msg import Objects
     from imap_interfaces.srv import PickAndPlace
     from sensor_msgs.msg import JointState
 
     with Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "-p", "qarm.time_scale:=4.0"):
-        client = ClientNode()
-        try:
-            before = client.latest(Objects, "/objmod/objects", where=lambda m: any(o.id == "soup_can" for o in m.objects))
-            q0 = np.array(client.latest(JointState, "/qarm/state").position)
-            req = dict(object_id="soup_can", seed=1)
-            reply = client.call(PickAndPlace, "/imap/pick_and_place", timeout=120,
-                                target=_pose(0.0, 1.75, 2.6), **req)   # 2.6 m up: out of the arm's reach
-            assert not reply.success and reply.exception == "imap::needs_regrasp", reply.detail
-            assert [c.name for c in reply.calls][:2] == ["SG_op", "CT_op"]
-            assert not any(c.name in ("PP_op", "xarm", "fingm", "ObjMod") for c in reply.calls)
-            after = client.latest(Objects, "/objmod/objects")
-            pose = {o.id: o.pose for o in after.objects}
-            p0 = next(o.pose for o in before.objects if o.id == "soup_can")
-            assert pose["soup_can"] == p0
-            q1 = np.array(client.latest(JointState, "/qarm/state").position)
-            assert np.abs(q1 - q0).max() < 1e-9
-            bad = client.call(PickAndPlace, "/imap/pick_and_place", timeout=30, object_id="ghost",
-                              target=_pose(0, 0, 1))
-            assert not bad.success and bad.exception == "imap::unknown_object"
-        finally:
-            client.close()
+        before = client.latest(Objects, "/objmod/objects", where=lambda m: any(o.id == "soup_can" for o in m.objects))
+        q0 = np.array(client.latest(JointState, "/qarm/state").position)
+        req = dict(object_id="soup_can", seed=1)
+        reply = client.call(PickAndPlace, "/imap/pick_and_place", timeout=120,
+                            target=_pose(0.0, 1.75, 2.6), **req)   # 2.6 m up: out of the arm's reach
+        assert not reply.success and reply.exception == "imap::needs_regrasp", reply.detail
+        assert [c.name for c in reply.calls][:2] == ["SG_op", "CT_op"]
+        assert not any(c.name in ("PP_op", "xarm", "fingm", "ObjMod") for c in reply.calls)
+        after = client.latest(Objects, "/objmod/objects")
+        pose = {o.id: o.pose for o in after.objects}
+        p0 = next(o.pose for o in before.objects if o.id == "soup_can")
+        assert pose["soup_can"] == p0
+        q1 = np.array(client.latest(JointState, "/qarm/state").position)
+        assert np.abs(q1 - q0).max() < 1e-9
+        bad = client.call(PickAndPlace, "/imap/pick_and_place", timeout=30, object_id="ghost",
+                          target=_pose(0, 0, 1))
+        assert not bad.success and bad.exception == "imap::unknown_object"
 
 
 def _pose(x, y, z):
@@ -112,33 +108,36 @@ def _pose(x, y, z):
     return p
 
 
-def test_aborting_the_task_while_the_robot_moves_stops_the_robot():
+def test_aborting_the_task_while_the_robot_moves_stops_the_robot(client):
     import time
 
     from imap_interfaces.msg import GenomState, ImapState
     from imap_interfaces.srv import AbortActivity, PickAndPlace
     from sensor_msgs.msg import JointState
 
+    from helpers import LATCHED
+
     with Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "-p", "qarm.time_scale:=1.0"):
-        client = ClientNode()
-        try:
-            task = client.call_async(PickAndPlace, "/imap/pick_and_place", object_id="soup_can",
-                                     support_id="kitchen_table", target=_pose(0.0, 1.75, 0.72), seed=1)
-            client.latest(ImapState, "/imap/state", timeout=60, where=lambda m: m.state == "approach")
-            time.sleep(0.3)   # the arm is on its way to the can
-            aid = client.latest(GenomState, "/imap/genom_state",
-                                where=lambda m: any(a.request == "pick_and_place" for a in m.activities)).activities[0].id
-            assert client.call(AbortActivity, "/imap/abort_activity", id=aid).success
-            reply = client.wait(task, 30)
-            assert not reply.success and reply.exception == "genom::interrupted"
-            assert client.latest(ImapState, "/imap/state").state == "aborted"
-            time.sleep(1.0)   # qarm decelerates within its limits
-            q1 = np.array(client.latest(JointState, "/qarm/state").position)
-            time.sleep(0.5)
-            q2 = np.array(client.latest(JointState, "/qarm/state").position)
-            assert np.abs(q2 - q1).max() < 1e-6, "the robot still moves after the abort"
-        finally:
-            client.close()
+        states = []   # one subscription kept for the test (the client's executor keeps spinning)
+        client.node.create_subscription(ImapState, "/imap/state", lambda m: states.append(m.state), LATCHED)
+        task = client.call_async(PickAndPlace, "/imap/pick_and_place", object_id="soup_can",
+                                 support_id="kitchen_table", target=_pose(0.0, 1.75, 0.72), seed=1)
+        deadline = time.monotonic() + 90
+        while "approach" not in states and not task.done() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert "approach" in states, (states, task.done() and task.result())
+        time.sleep(0.3)   # the arm is on its way to the can
+        aid = client.latest(GenomState, "/imap/genom_state",
+                            where=lambda m: any(a.request == "pick_and_place" for a in m.activities)).activities[0].id
+        assert client.call(AbortActivity, "/imap/abort_activity", id=aid).success
+        reply = client.wait(task, 30)
+        assert not reply.success and reply.exception == "genom::interrupted"
+        assert client.latest(ImapState, "/imap/state").state == "aborted"
+        time.sleep(1.0)   # qarm decelerates within its limits
+        q1 = np.array(client.latest(JointState, "/qarm/state").position)
+        time.sleep(0.5)
+        q2 = np.array(client.latest(JointState, "/qarm/state").position)
+        assert np.abs(q2 - q1).max() < 1e-6, "the robot still moves after the abort"
 
 
 def test_imap_fsm_prints_the_machine_table():

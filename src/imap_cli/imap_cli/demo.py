@@ -13,10 +13,13 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 POS_TOL, ANGLE_TOL = 0.01, math.radians(5.0)
 PLANNING = {"SP_op", "SG_op", "CT_op", "PP_op", "choose"}
+RECORDED = ("/imap/pick_and_place/_service_event", "/imap/state", "/qarm/state", "/objmod/objects",
+            "/gp/plan_path/_service_event", "/xarm/track_path/_service_event")   # waited for
 
 
 def _angle(p, q) -> float:
@@ -31,6 +34,22 @@ def _distance(p, q) -> float:
 
 def _start(cmd, log):
     return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, text=True)
+
+
+def _recorder(bag, log):
+    """`imap record bag`, and an event set once it records the topics the run needs."""
+    proc = subprocess.Popen(["imap", "record", bag], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            start_new_session=True, text=True)
+    ready, missing = threading.Event(), set(RECORDED)
+
+    def read():
+        for line in proc.stdout:
+            log.write(line)
+            missing.difference_update({t for t in missing if f"+ {t} " in line})
+            if not missing:
+                ready.set()
+    threading.Thread(target=read, daemon=True).start()
+    return proc, ready
 
 
 def _stop(proc, grace: float = 15.0):
@@ -70,8 +89,10 @@ def run(args) -> int:
         if wait_ready(["qarm", "xarm", "fingm", "gp", "objmod", "imap"], 60.0):
             print("imap demo: the graph did not come up (see " + log_path + ")", file=sys.stderr)
             return 1
-        recorder = _start(["imap", "record", args.bag], log)
-        time.sleep(1.5)   # the recorder discovers the topics (latched posters come with their value)
+        recorder, recording = _recorder(args.bag, log)
+        if not recording.wait(30.0):
+            print("imap demo: the recorder did not find the graph's topics", file=sys.stderr)
+            return 1
         node = cli_node("demo")
         client = node.create_client(PickAndPlace, "/imap/pick_and_place")
         if not spin_until(node, client.service_is_ready, 30.0):
