@@ -37,6 +37,7 @@ POSTER_QOS = QoSProfile(
 )
 MAX_TRANSITIONS = 1000  # codel transitions in one cycle before the kit forces a pause
 STOP_TIMEOUT = 10.0  # s a built-in waits for interrupted activities to end
+DISCOVERY_WAIT = 5.0  # s a request to another module waits for its server to be discovered
 
 
 class Context:
@@ -153,8 +154,8 @@ class Module:
 
     def call(self, client: str, request):
         cli = self._clients[client]
-        if not cli.service_is_ready():
-            raise GenomError("genom::no_server", f"{cli.srv_name} does not answer")
+        if not cli.service_is_ready() and not cli.wait_for_service(timeout_sec=DISCOVERY_WAIT):
+            raise GenomError("genom::no_server", f"{cli.srv_name} does not answer after {DISCOVERY_WAIT:g} s")
         return cli.call_async(request)
 
     def _input_cb(self, name):
