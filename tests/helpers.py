@@ -71,13 +71,16 @@ class ClientNode:
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self._stop = False
+        self.lock = threading.Lock()   # held while spinning: entities change only between spins
         self._thread = threading.Thread(target=self._spin, daemon=True)
         self._thread.start()
         self._clients = {}
 
     def _spin(self):
         while not self._stop:
-            self.executor.spin_once(timeout_sec=0.02)
+            with self.lock:
+                self.executor.spin_once(timeout_sec=0.02)
+            time.sleep(0.0005)   # let a waiting test thread take the lock
 
     def close(self):
         self._stop = True
@@ -88,7 +91,8 @@ class ClientNode:
     def client(self, srv, name: str, timeout: float = 10.0):
         key = (srv, name)
         if key not in self._clients:
-            self._clients[key] = self.node.create_client(srv, name)
+            with self.lock:
+                self._clients[key] = self.node.create_client(srv, name)
         cli = self._clients[key]
         deadline = time.monotonic() + timeout
         while not cli.service_is_ready():
@@ -115,7 +119,8 @@ class ClientNode:
     def latest(self, msg_type, topic: str, timeout: float = 10.0, where=lambda m: True):
         """The first message on a latched topic that satisfies `where` (a new subscription)."""
         got = []
-        sub = self.node.create_subscription(msg_type, topic, lambda m: where(m) and got.append(m), LATCHED)
+        with self.lock:
+            sub = self.node.create_subscription(msg_type, topic, lambda m: where(m) and got.append(m), LATCHED)
         try:
             deadline = time.monotonic() + timeout
             while not got:
@@ -124,4 +129,5 @@ class ClientNode:
                 time.sleep(0.005)
             return got[0]
         finally:
-            self.node.destroy_subscription(sub)
+            with self.lock:   # never while the executor waits on it
+                self.node.destroy_subscription(sub)

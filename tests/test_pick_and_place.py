@@ -119,7 +119,8 @@ def test_aborting_the_task_while_the_robot_moves_stops_the_robot(client):
 
     with Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "-p", "qarm.time_scale:=1.0"):
         states = []   # one subscription kept for the test (the client's executor keeps spinning)
-        client.node.create_subscription(ImapState, "/imap/state", lambda m: states.append(m.state), LATCHED)
+        with client.lock:
+            sub = client.node.create_subscription(ImapState, "/imap/state", lambda m: states.append(m.state), LATCHED)
         task = client.call_async(PickAndPlace, "/imap/pick_and_place", object_id="soup_can",
                                  support_id="kitchen_table", target=_pose(0.0, 1.75, 0.72), seed=1)
         deadline = time.monotonic() + 90
@@ -138,6 +139,8 @@ def test_aborting_the_task_while_the_robot_moves_stops_the_robot(client):
         time.sleep(0.5)
         q2 = np.array(client.latest(JointState, "/qarm/state").position)
         assert np.abs(q2 - q1).max() < 1e-6, "the robot still moves after the abort"
+        with client.lock:
+            client.node.destroy_subscription(sub)
 
 
 def test_imap_fsm_prints_the_machine_table():
