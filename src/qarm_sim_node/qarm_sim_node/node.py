@@ -55,7 +55,10 @@ def init(m):
     ids.vmax, ids.amax = robot.vmax, robot.amax
     ids.period = float(m.params.period)
     ids.scale = float(m.params.time_scale)
-    ids.t = time.time()  # the simulated clock starts at the wall clock, then runs `scale` faster
+    # the simulated clock starts at the wall clock, then runs `scale` times faster than it (read
+    # from the wall clock at each tick, so a late tick does not slow the simulated time down)
+    ids.t = ids.t_start = time.time()
+    ids.wall_start = time.monotonic()
     ids.slots = {"motion": None, "fingers": None}
     return ids
 
@@ -63,7 +66,7 @@ def init(m):
 def servo(c):
     """Permanent codel of the servo task: advance the clock, follow the motions, write the state."""
     ids = c.ids
-    ids.t += ids.period * ids.scale
+    ids.t = ids.t_start + ids.scale * (time.monotonic() - ids.wall_start)
     for run in ids.slots.values():
         if run is None:
             continue
