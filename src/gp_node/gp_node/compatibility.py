@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from imap_robots import pa10_ik
-
-from .reach import arm_frames, base_placements
+from .reach import base_placements, reach_with_fingers
 
 RELEASE_HEIGHT = 0.003   # m above the support when the hand opens
 
@@ -25,15 +23,5 @@ def placing_configuration(robot, scene, grasp_in_object: np.ndarray, target: np.
     `scene` carries the held object attached at the grasp; `fingers` are the finger joint values."""
     tool = np.asarray(target, float) @ grasp_in_object
     tool[2, 3] += RELEASE_HEIGHT
-    rng = np.random.default_rng(seed)
-    bases = base_placements(target[:3, 3], rng, count, start_base)
-    seed_arm = robot.neutral()[robot.arm_idx]
-    arms = pa10_ik.solve(arm_frames(robot, bases) @ (tool @ np.linalg.inv(robot.flange_to_tool)), seed_arm)
-    data = scene.data()
-    q = robot.neutral()
-    q[robot.finger_idx] = fingers
-    for k in np.flatnonzero(~np.isnan(arms).any(1)):
-        q[robot.base_idx], q[robot.arm_idx] = bases[k], arms[k]
-        if robot.within_limits(q)[0] and scene.free(q, data):
-            return q.copy(), tool
-    return None, tool
+    bases = base_placements(target[:3, 3], np.random.default_rng(seed), count, start_base)
+    return reach_with_fingers(robot, scene, tool, fingers, bases), tool

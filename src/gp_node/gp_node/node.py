@@ -90,24 +90,18 @@ def _model(ids, vertices, faces):
 def _problem(a):
     """The object model, its pose, the obstacles and the start configuration of a request."""
     r = a.req
-    objects = _objects(a, a.req.object_id)
-    scene = list(objects.objects) if objects else []
+    objs = world.objects(_objects(a, r.object_id))
     if r.object_id:
-        match = [o for o in scene if o.id == r.object_id]
-        if not match:
+        if r.object_id not in objs:
             raise GenomError("gp::unknown_object", f"no object {r.object_id!r} on /objmod/objects "
-                             f"(known: {[o.id for o in scene]})")
-        target = match[0]
-        v, f = mesh_msg.to_arrays(target.mesh)
-        pose = mesh_msg.pose_matrix(target.pose)
+                             f"(known: {sorted(objs)})")
+        target = objs.pop(r.object_id)
+        v, f, pose = target.vertices, target.faces, target.pose
     else:
         v, f = mesh_msg.to_arrays(r.mesh)
         pose = mesh_msg.pose_matrix(r.pose)
-    obstacles = []
-    for o in [o for o in scene if o.id != r.object_id] + list(r.obstacles):
-        ov, of = mesh_msg.to_arrays(o.mesh)
-        if len(ov) and len(of):
-            obstacles.append((o.id or f"obstacle{len(obstacles)}", ov, of, mesh_msg.pose_matrix(o.pose)))
+    objs.update(world.objects(None, r.obstacles))
+    obstacles = [(k, o.vertices, o.faces, o.pose) for k, o in objs.items()]
     robot = load(r.end_effector or "gripper3")
     state = a.read("state")
     start = None

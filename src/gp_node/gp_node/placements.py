@@ -23,7 +23,6 @@ class Placement:
     rotation: np.ndarray      # 3x3 object -> world: the face's outward normal points down
     height: float             # of the mass centre above the face
     margin: float             # m, projected mass centre to the face polygon's border
-    com_on_face: np.ndarray   # (2,) projected mass centre in the face plane (world x, y after rotation)
 
 
 def _rotation_down(n: np.ndarray) -> np.ndarray:
@@ -63,7 +62,7 @@ def stable_placements(mesh: trimesh.Trimesh, center: np.ndarray, min_tilt: float
         margin = _polygon_margin(pts2, c2)
         if margin <= 0 or np.arctan2(margin, height) < min_tilt:
             continue
-        out.append(Placement(face, R, height, margin, c2))
+        out.append(Placement(face, R, height, margin))
     out.sort(key=lambda p: -p.margin)
     return out
 

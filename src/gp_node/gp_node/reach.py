@@ -150,10 +150,17 @@ def arm_frames(robot, base_poses: np.ndarray) -> np.ndarray:
 
 def reach(robot, scene, tool_world: np.ndarray, fingers: np.ndarray, base_poses: np.ndarray,
           seed_arm=None, data=None, to_arm=None):
-    """A collision-free whole-robot configuration holding the tool at `tool_world`, or None.
+    """A collision-free whole-robot configuration holding the tool at `tool_world`, or None;
+    `fingers` are the contact generator's finger values."""
+    return reach_with_fingers(robot, scene, tool_world, finger_joints(robot, fingers), base_poses,
+                              seed_arm, data, to_arm)
 
-    The PA10's analytic IK is solved for every base placement at once; the solutions are then
-    checked for collision in the order of the placements."""
+
+def reach_with_fingers(robot, scene, tool_world: np.ndarray, finger_q: np.ndarray, base_poses: np.ndarray,
+                       seed_arm=None, data=None, to_arm=None):
+    """As `reach`, the fingers given as joint values. The PA10's analytic IK is solved for every
+    base placement at once; the solutions are then checked (joint limits, collision) in the order
+    of the placements."""
     from imap_robots import pa10_ik
 
     seed_arm = robot.neutral()[robot.arm_idx] if seed_arm is None else seed_arm
@@ -161,9 +168,9 @@ def reach(robot, scene, tool_world: np.ndarray, fingers: np.ndarray, base_poses:
     arms = pa10_ik.solve(to_arm @ (tool_world @ np.linalg.inv(robot.flange_to_tool)), seed_arm)
     data = data or scene.data()
     q = robot.neutral()
-    q[robot.finger_idx] = finger_joints(robot, fingers)
+    q[robot.finger_idx] = finger_q
     for k in np.flatnonzero(~np.isnan(arms).any(1)):
         q[robot.base_idx], q[robot.arm_idx] = base_poses[k], arms[k]
-        if scene.free(q, data):
+        if robot.within_limits(q)[0] and scene.free(q, data):
             return q.copy()
     return None

@@ -27,7 +27,7 @@ def run(args) -> int:
         print(f"imap bag info: {e}", file=sys.stderr)
         return 2
     print(f"Files:       {args.file}")
-    print(f"Storage id:  mcap")
+    print("Storage id:  mcap")
     print(f"Duration:    {info['duration']:.3f}s")
     print(f"Messages:    {info['messages']}")
     print(f"Topics:      {len(info['topics'])}")

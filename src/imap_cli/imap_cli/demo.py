@@ -53,17 +53,14 @@ def _recorder(bag, log):
 
 
 def _stop(proc, grace: float = 15.0):
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=grace)
-        except subprocess.TimeoutExpired:
-            pass
+    """Interrupt `proc`, then sweep its process group (the modules `imap up` started)."""
+    from .up import stop_processes
+
+    stop_processes({"proc": proc}, grace)
     try:
         os.killpg(proc.pid, signal.SIGKILL)
     except ProcessLookupError:
         pass
-    proc.wait()
 
 
 def run(args) -> int:

@@ -53,7 +53,6 @@ def init(m):
     ids = SimpleNamespace()
     ids.robot, ids.q, ids.qd = robot, q, np.zeros_like(q)
     ids.vmax, ids.amax = robot.vmax, robot.amax
-    ids.period = float(m.params.period)
     ids.scale = float(m.params.time_scale)
     # the simulated clock starts at the wall clock, then runs `scale` times faster than it (read
     # from the wall clock at each tick, so a late tick does not slow the simulated time down)
