@@ -4,9 +4,10 @@
 
 Start and goal: random collision-free whole-robot configurations (base anywhere in the room, arm
 anywhere within its limits, fingers open), every object of the scene an obstacle. RRTConnect plans
-each query from scratch; PRM answers the same queries from one roadmap of the scene, grown by a
-first pass of queries (roadmap construction time reported apart). Time per query includes the
-shortcutting and the dense re-check of the returned path. Medians, one core, this machine.
+each query from scratch; PRM answers the same queries from one roadmap of the scene, learnt first
+for --learn seconds (a query that does not connect to it learns more, within its budget, and that
+time counts). Time per query includes the shortcutting and the dense re-check of the returned path
+(PRM's paths are checked at the dense resolution as they are planned). Medians, this machine.
 """
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ def random_free(robot, checker, rng, lo, hi):
 
 
 def run(planner, queries, name, budget):
-    times, lengths, states, fails = [], [], [], 0
+    times, lengths, states, fails, answered = [], [], [], 0, 0
     for k, (a, b) in enumerate(queries):
         t = time.perf_counter()
         try:
@@ -48,9 +49,10 @@ def run(planner, queries, name, budget):
         if os.environ.get("VERBOSE"):
             print("  ", name, k, f"{times[-1] * 1e3:.0f} ms", {n: round(v * 1e3) for n, v in planner.timing.items()})
         planner.timing.clear()
+        answered += res.planner == name
         lengths.append(res.length)
         states.append(len(res.path))
-    return np.array(times), fails, np.median(lengths), np.median(states)
+    return np.array(times), fails, np.median(lengths), np.median(states), answered
 
 
 def main():
@@ -59,6 +61,7 @@ def main():
     ap.add_argument("--budget", type=float, default=5.0)
     ap.add_argument("--scene", default=os.path.join(ROOT, "scenes", "kitchen.yaml"))
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--learn", type=float, default=120.0, help="s of PRM learning before its queries")
     args = ap.parse_args()
     world = scene_file.load(args.scene)
     robot = load(world.robot_start.end_effector)
@@ -74,18 +77,18 @@ def main():
           f"{len(planner.checker.scene.geom.collisionPairs)} collision pairs; {args.queries} random "
           f"transit queries (base and arm), budget {args.budget:g} s")
     print(f"{'planner':<22} {'median ms':>10} {'p90 ms':>8} {'success':>8} {'states':>7} {'length':>7}")
-    t, fails, length, states = run(planner, queries, "rrt_connect", args.budget)
+    t, fails, length, states, _ = run(planner, queries, "rrt_connect", args.budget)
     print(f"{'rrt_connect':<22} {np.median(t) * 1e3:10.1f} {np.percentile(t, 90) * 1e3:8.1f} "
           f"{100 * (1 - fails / len(queries)):7.1f}% {states:7.0f} {length:7.2f}")
-    t0 = time.perf_counter()
-    run(planner, queries, "prm", args.budget)               # grows the roadmap
-    build = time.perf_counter() - t0
-    t, fails, length, states = run(planner, queries, "prm", args.budget)
-    print(f"{'prm (roadmap built)':<22} {np.median(t) * 1e3:10.1f} {np.percentile(t, 90) * 1e3:8.1f} "
+    roadmap = planner.roadmap(queries[0][0], move_base=True)
+    roadmap.learn(args.learn)
+    learnt = roadmap.milestones(), roadmap.prm.edgeCount()
+    t, fails, length, states, answered = run(planner, queries, "prm", args.budget)
+    print(f"{'prm (roadmap learnt)':<22} {np.median(t) * 1e3:10.1f} {np.percentile(t, 90) * 1e3:8.1f} "
           f"{100 * (1 - fails / len(queries)):7.1f}% {states:7.0f} {length:7.2f}")
-    print(f"PRM roadmap: grown by the first pass in {build:.1f} s, "
-          + ", ".join(f"{sum(p.milestoneCount() for *_, p in [v]) } milestones" for v in planner.roadmaps.values()))
-
+    print(f"PRM roadmap: {learnt[0]} milestones, {learnt[1]} edges learnt in {args.learn:g} s; "
+          f"{roadmap.milestones()} milestones after the queries; {answered} queries answered by the roadmap, "
+          f"{len(queries) - fails - answered} by RRTConnect (an end the roadmap did not connect)")
 
 if __name__ == "__main__":
     main()

@@ -239,15 +239,30 @@ def test_prm_reuses_its_roadmap(robot, kitchen_obstacles):
     c, d = ik(robot, base, tool_down((1.25, 0.15, 0.9))), ik(robot, base, tool_down((1.15, -0.15, 0.9)))
     pp.plan(a, b, planner="prm", time_budget=10.0)
     (roadmap,) = pp.roadmaps.values()
-    first = roadmap[-1].milestoneCount()
+    first = roadmap.milestones()
     t = time.perf_counter()
     res = pp.plan(c, d, planner="prm", time_budget=10.0)
     again = time.perf_counter() - t
     (same,) = pp.roadmaps.values()
-    assert same is roadmap and len(res.path) > 2
-    assert roadmap[-1].milestoneCount() - first < max(10, first // 2), (first, roadmap[-1].milestoneCount())
+    assert same is roadmap and len(res.path) > 2 and res.planner == "prm"
+    assert roadmap.milestones() - first < max(10, first // 2), (first, roadmap.milestones())
     assert Independent(robot, [table, post]).path(res.path) is None
     assert again < 10.0
+
+
+def test_a_query_the_roadmap_does_not_connect_is_answered_by_rrt_connect(robot, kitchen_obstacles, monkeypatch):
+    import gp_node.path_planning as path_planning
+
+    monkeypatch.setattr(path_planning, "PRM_LEARN", 0.0)      # no learning: an empty roadmap
+    pp = PathPlanner(robot, Scene(robot, kitchen_obstacles), BOUNDS)
+    start, goal = robot.neutral(), robot.neutral()
+    start[robot.base_idx] = (0.3, 0.4, 0.5)
+    goal[robot.base_idx] = (2.3, 0.0, np.pi)                # beyond the living table
+    assert not pp.checker.motion_free(start, goal)
+    res = pp.plan(start, goal, planner="prm", time_budget=10.0)
+    (roadmap,) = pp.roadmaps.values()
+    assert roadmap.milestones() == 0 and res.planner == "rrt_connect"
+    assert Independent(robot, kitchen_obstacles).path(res.path) is None
 
 
 # stable placements -----------------------------------------------------------------------------

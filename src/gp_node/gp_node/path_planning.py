@@ -1,8 +1,8 @@
 """PP_op: collision-free paths of the whole robot between two configurations (thesis 2.1.6, 5.3.4).
 
 Sampling-based planning with OMPL: RRTConnect (bidirectional RRT) by default, or PRM whose
-roadmap is kept per scene and reused by later queries (the thesis' PRM / visibility PRM; OMPL 2's
-Python bindings have no SPARS).
+roadmap is learnt per scene and reused by later queries (roadmap.py; the thesis' PRM / visibility
+PRM: OMPL 2's Python bindings have no SPARS).
 
 The motion between two configurations (an edge) is the one the robot executes (xarm with
 `joint_space`, qarm): the differential-drive base turns, drives straight and turns with the arm as
@@ -11,11 +11,13 @@ arm's 6 joints (the base stays where it is: short motions near a table) or the b
 arm (9 dimensions); a custom motion validator checks every edge as that base-then-arm motion, so
 the path OMPL returns, its shortcuts included, is what is executed. Fingers keep their start
 values. Validity is coal collision of the pinocchio geometry model (robot, obstacles, a held
-object: imap_robots.scene), at `resolution` along edges while planning and `dense_resolution`
-when the returned path is re-checked.
+object: imap_robots.scene), the configurations of a motion checked in one batch on THREADS threads.
+RRTConnect checks at RESOLUTION and its path is re-checked at DENSE_RESOLUTION; PRM checks its
+roadmap, its queries and its shortcuts at DENSE_RESOLUTION.
 """
 from __future__ import annotations
 
+import os
 import time
 from dataclasses import dataclass
 from functools import lru_cache
@@ -27,10 +29,14 @@ from ompl import util as ou
 
 from imap_robots.base import turn_drive_turn, wrap
 
+from .roadmap import Roadmap
+
 RESOLUTION = 0.02        # rad (joints, heading) and m (base) between checked configurations
 DENSE_RESOLUTION = 0.01
 PLANNERS = ("rrt_connect", "prm")
+PRM_LEARN = 1.0          # s a PRM query may spend learning before RRTConnect answers it
 PRM_NEIGHBOURS = 5       # roadmap connections tried per new milestone (OMPL's default: 10)
+THREADS = min(2, os.cpu_count() or 1)   # collision checks of a motion share this many threads
 BASE_STILL = (1e-3, 1e-3)   # m, rad: a goal base this close to the start's is not a base motion
 ou.setLogLevel(ou.LOG_WARN)
 # OMPL 2 seeds its random generators once per process (it refuses a new seed once any exists):
@@ -98,11 +104,11 @@ class Checker:
     """State and motion validity of one scene, batched: the configurations of a motion are checked
     in one call of pinocchio's broadphase (coal's dynamic AABB tree), in C++."""
 
-    def __init__(self, robot, scene):
+    def __init__(self, robot, scene, threads: int = THREADS):
         import pinocchio as pin
 
-        self.robot, self.scene = robot, scene
-        self.pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(robot.model, scene.geom, 1)
+        self.robot, self.scene, self.threads = robot, scene, threads
+        self.pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(robot.model, scene.geom, threads)
         self._check = pin.computeCollisionsInParallel
         self.data = scene.data()
         self.checks = 0
@@ -111,7 +117,7 @@ class Checker:
         """Every configuration of (K, nq) `configs` is free (stops at the first collision)."""
         configs = np.asarray(configs, float)
         self.checks += len(configs)
-        return not self._check(1, self.pool, np.asfortranarray(configs.T), True, True).any()
+        return not self._check(self.threads if len(configs) > 16 else 1, self.pool, np.asfortranarray(configs.T), True, True).any()
 
     def free(self, q) -> bool:
         return self.all_free(np.asarray(q, float)[None])
@@ -157,42 +163,48 @@ class _Space:
         self.heading = 2 if move_base else None
 
     def q(self, state) -> np.ndarray:
+        return self.q_of([state[i] for i in range(len(self.dims))])
+
+    def q_of(self, vector) -> np.ndarray:
+        """The configuration of a point of the space (the other joints as at the start)."""
         q = self.start.copy()
-        q[self.dims] = [state[i] for i in range(len(self.dims))]
+        q[self.dims] = vector
         return q
 
-    def state(self, q):
-        s = self.space.allocState()
+    def vector(self, q) -> np.ndarray:
+        """The point of the space of configuration q (heading wrapped into the bounds)."""
         v = np.asarray(q, float)[self.dims].copy()
         if self.heading is not None:
             v[self.heading] = float(wrap(v[self.heading]))
-        for i, x in enumerate(v):
+        return v
+
+    def state(self, q):
+        s = self.space.allocState()
+        for i, x in enumerate(self.vector(q)):
             s[i] = float(x)
         return s
 
 
 class PathPlanner:
-    """Plans in one scene; keeps PRM roadmaps of that scene for later queries."""
+    """Plans in one scene; keeps the PRM roadmaps of that scene for later queries."""
 
     def __init__(self, robot, scene, base_bounds=((-5.0, -5.0), (5.0, 5.0))):
         self.robot, self.checker = robot, Checker(robot, scene)
         self.base_bounds = base_bounds
-        self.roadmaps = {}
+        self.roadmaps = {}       # (move_base, fixed part of the start) -> Roadmap
         self.timing = {}
-        self.step = RESOLUTION
-        # roadmaps: (move_base, step, fixed part of the start) -> (space, si, motion, directed (si, motion), PRM)
 
-    def _setup(self, space, symmetric: bool = False):
+    def _setup(self, space, step: float, both_ways: bool = False):
         si = ob.SpaceInformation(space.space)
         si.setStateValidityChecker(lambda s: bool(self.checker.free(space.q(s))))
-        checker, planner = self.checker, self
+        checker = self.checker
 
         class Motion(ob.MotionValidator):
-            """Edges are directed (the base moves with the arm as it was): RRTConnect checks them
-            in the direction they are travelled; PRM's undirected roadmap needs both."""
+            """Edges are directed (the base moves with the arm as it was): RRTConnect and the
+            simplifier check them in the direction they are travelled; a roadmap needs both."""
 
             def checkMotion(self, s1, s2, *last_valid):
-                return bool(checker.motion_free(space.q(s1), space.q(s2), planner.step, symmetric))
+                return bool(checker.motion_free(space.q(s1), space.q(s2), step, both_ways))
 
         motion = Motion(si)
         si.setMotionValidator(motion)
@@ -202,6 +214,10 @@ class PathPlanner:
 
     def plan(self, start, goal, planner: str = "rrt_connect", time_budget: float = 5.0,
              seed: int = 0) -> PathResult:
+        """RRTConnect plans at RESOLUTION and its path is re-checked at DENSE_RESOLUTION (planned
+        again at it if that fails). PRM's roadmap, queries and shortcuts are checked at
+        DENSE_RESOLUTION; a query whose ends the roadmap does not connect after PRM_LEARN s of
+        learning is planned by RRTConnect (the result names the planner that answered)."""
         t0 = time.perf_counter()
         robot = self.robot
         start, goal = np.asarray(start, float), np.asarray(goal, float).copy()
@@ -213,68 +229,85 @@ class PathPlanner:
                 raise PathError(f"gp::{name}_in_collision", "colliding: " + self.checker.colliding(q))
         db = np.abs(goal[robot.base_idx] - start[robot.base_idx])
         move_base = bool(db[:2].max() > BASE_STILL[0] or abs(wrap(db[2])) > BASE_STILL[1])
-        attempts = [(move_base, RESOLUTION), (True, RESOLUTION)] if not move_base else [(True, RESOLUTION)]
-        attempts.append((True, DENSE_RESOLUTION))   # a collision between planning samples: finer
+        bases = [False, True] if not move_base else [True]
+        attempts = [("prm", b, DENSE_RESOLUTION) for b in bases] if planner == "prm" else []
+        attempts += [("rrt_connect", b, RESOLUTION) for b in bases]
+        attempts.append(("rrt_connect", True, DENSE_RESOLUTION))   # a collision between samples: finer
         error = None
-        for k, (with_base, step) in enumerate(attempts):
-            self.step = step
+        for k, (name, with_base, step) in enumerate(attempts):
             left = time_budget - (time.perf_counter() - t0)
             share = left if k == len(attempts) - 1 else left / 2
             try:
                 if self.checker.motion_free(start, goal, step):
                     path = np.stack([start, goal])
                 else:
-                    path = self._solve(start, goal, with_base, planner, share)
+                    path = self._solve(start, goal, with_base, name, step,
+                                       min(share, PRM_LEARN) if name == "prm" else share)
             except PathError as e:
                 error = e
                 continue
             t1 = time.perf_counter()
-            bad = self.checker.path_free(path)
+            bad = self.checker.path_free(path) if step != DENSE_RESOLUTION else None
             self.timing["dense"] = time.perf_counter() - t1
             if bad is None:
                 moves = bool(np.abs(np.diff(path[:, robot.base_idx], axis=0)).max() > 1e-9)
-                return PathResult(path, planner, time.perf_counter() - t0, DENSE_RESOLUTION, moves)
+                return PathResult(path, name, time.perf_counter() - t0, DENSE_RESOLUTION, moves)
             error = PathError("gp::no_path", f"edge {bad[0]} collides at {DENSE_RESOLUTION} resolution "
                               f"({bad[1]}); planned at {step}")
         raise PathError("gp::no_path", f"{error.detail}; {time.perf_counter() - t0:.2f} s spent")
 
-    def _solve(self, start, goal, move_base, planner, budget):
+    def roadmap(self, start, move_base: bool) -> Roadmap:
+        """The roadmap of this scene for motions of these joints (the others as in `start`)."""
+        space = _Space(self.robot, start, start, move_base, self.base_bounds)
+        key = (move_base, tuple(np.round(np.delete(np.asarray(start, float), space.dims), 6)))
+        if key not in self.roadmaps:
+            si, _ = self._setup(space, DENSE_RESOLUTION, both_ways=True)
+            directed, _ = self._setup(space, DENSE_RESOLUTION)
+            self.roadmaps[key] = Roadmap(space, si, directed, PRM_NEIGHBOURS,
+                                         lambda qa, qb: self.checker.motion_free(qa, qb, DENSE_RESOLUTION))
+        roadmap = self.roadmaps[key]
+        roadmap.space.start = np.asarray(start, float)
+        return roadmap
+
+    def _solve(self, start, goal, move_base, planner, step, budget):
         t0 = time.perf_counter()
-        space = _Space(self.robot, start, goal, move_base, self.base_bounds)
         if planner == "prm":
-            key = (move_base, self.step, tuple(np.round(np.delete(start, space.dims), 6)))
-            if key not in self.roadmaps:
-                si, motion = self._setup(space, symmetric=True)
-                prm = og.PRM(si)
-                prm.setMaxNearestNeighbors(PRM_NEIGHBOURS)
-                self.roadmaps[key] = (space, si, motion, self._setup(space), prm)
-            space, si, motion, directed, algo = self.roadmaps[key]
-            space.start = start
-            algo.clearQuery()
+            roadmap = self.roadmap(start, move_base)
+            space, si = roadmap.space, roadmap.directed
+            configs = roadmap.query(start, goal, t0 + budget)
+            solved = configs is not None
+            solution = og.PathGeometric(si)
+            for q in configs or ():
+                solution.append(space.state(q))
+            status = f"{roadmap.milestones()} milestones"
         else:
-            si, motion = self._setup(space)
+            space = _Space(self.robot, start, goal, move_base, self.base_bounds)
+            si, _ = self._setup(space, step)
+            pdef = ob.ProblemDefinition(si)
+            pdef.setStartAndGoalStates(space.state(start), space.state(goal))
             algo = og.RRTConnect(si)
-            directed = si, motion
-        pdef = ob.ProblemDefinition(si)
-        pdef.setStartAndGoalStates(space.state(start), space.state(goal))
-        algo.setProblemDefinition(pdef)
-        if planner != "prm" or algo.milestoneCount() == 0:
+            algo.setProblemDefinition(pdef)
             algo.setup()
-        status = algo.solve(max(0.01, budget))
+            status = algo.solve(max(0.01, budget))
+            solved = pdef.hasExactSolution()
+            solution = pdef.getSolutionPath() if solved else None
         self.timing["solve"] = time.perf_counter() - t0
-        if not pdef.hasExactSolution():
+        if not solved:
             raise PathError("gp::no_path", f"{planner} ({'base and arm' if move_base else 'arm only'}): "
                             f"no path in {time.perf_counter() - t0:.2f} s ({status})")
-        solution = pdef.getSolutionPath()
-        # shortcuts between vertices through the motion validator, in the direction of travel only
-        # (the path is directed; PRM's roadmap edges are checked both ways)
-        simplifier = og.PathSimplifier(directed[0])
-        simplifier.reduceVertices(solution)
-        simplifier.collapseCloseVertices(solution)
+        simplify(si, solution)
         self.timing["simplify"] = time.perf_counter() - t0 - self.timing["solve"]
         path = np.stack([space.q(solution.getState(i)) for i in range(solution.getStateCount())])
         path[0], path[-1] = start, goal   # exact ends (headings unwrapped as given)
         return path
+
+
+def simplify(si, path) -> None:
+    """Shortcuts between vertices of `path` through si's motion validator (OMPL), in the direction
+    of travel."""
+    simplifier = og.PathSimplifier(si)
+    simplifier.reduceVertices(path)
+    simplifier.collapseCloseVertices(path)
 
 
 def plan_with_ends(path_planner: PathPlanner, start, goal, start_ends=(), goal_ends=(), ends_checker=None,
