@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import sys
 
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 
 
@@ -23,7 +24,7 @@ def summary(path: str) -> dict:
 def run(args) -> int:
     try:
         info = summary(args.file)
-    except (OSError, ValueError) as e:
+    except (OSError, ValueError, McapError) as e:
         print(f"imap bag info: {e}", file=sys.stderr)
         return 2
     print(f"Files:       {args.file}")

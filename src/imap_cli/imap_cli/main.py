@@ -41,9 +41,13 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--duration", type=float, default=None, help="s to record (default: until Ctrl-C)")
     r.add_argument("--topics", nargs="+", default=None, help="only these topics (default: all)")
 
-    b = sub.add_parser("bag", help="recorded runs: imap bag info bags/run.mcap")
-    b.add_argument("action", choices=["info"])
+    b = sub.add_parser("bag", help="recorded runs: imap bag info|play bags/run.mcap")
+    b.add_argument("action", choices=["info", "play"])
     b.add_argument("file")
+    b.add_argument("--rate", type=float, default=1.0, help="play: recorded time per wall second")
+    b.add_argument("--topics", nargs="+", default=None, help="play: only these topics (default: all)")
+    b.add_argument("--delay", type=float, default=0.5, help="play: s between creating publishers and the first message")
+    b.add_argument("--hold", action="store_true", help="play: keep the latched posters after the end, until Ctrl-C")
 
     d = sub.add_parser("demo", help="pick-and-place end to end, recorded: imap demo --object soup_can")
     d.add_argument("--object", default="soup_can")
@@ -76,6 +80,8 @@ def main(argv=None) -> int:
         from .listing import run
     elif args.verb == "record":
         from .record import run
+    elif args.verb == "bag" and args.action == "play":
+        from .play import run
     elif args.verb == "bag":
         from .baginfo import run
     elif args.verb == "up":
