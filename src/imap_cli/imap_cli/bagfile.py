@@ -3,13 +3,19 @@ one schema per type (name `pkg/msg/Type`, encoding `ros2msg`, the full definitio
 channel per topic (message encoding `cdr`, metadata `offered_qos_profiles`: the publishers' QoS as
 rosbag2 serialises it, and `topic_type_hash`); on close, the `rosbag2` metadata record (the bag's
 metadata.yaml as `serialized_metadata`, version 8). `ros2 bag info|play` read it on a full install.
+`BagWriter` writes one; `read` gives a bag's messages back, decoded.
 """
 from __future__ import annotations
 
 import os
 
 import yaml
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
+from rclpy.serialization import deserialize_message
+
+from genom.msgconv import import_type
 
 from .msgdefs import full_text
 
@@ -87,3 +93,16 @@ class BagWriter:
         self._mcap.add_metadata("rosbag2", {"serialized_metadata": yaml.safe_dump(self.metadata(), sort_keys=False)})
         self._mcap.finish()
         self._file.close()
+
+
+def read(path: str, topics=None):
+    """(topic, log time ns, message) of `topics` (None: all) in log-time order, decoded with
+    rclpy (mcap-ros2-support refuses the `_Event` type names of service events); ValueError if
+    `path` is not a readable MCAP file."""
+    with open(path, "rb") as f:
+        try:
+            for schema, channel, message in make_reader(f).iter_messages(topics=topics):
+                msg = deserialize_message(message.data, import_type(schema.name))
+                yield channel.topic, message.log_time, msg
+        except McapError as e:
+            raise ValueError(f"{path}: not a readable MCAP file ({type(e).__name__}: {e})") from e
