@@ -8,5 +8,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>genom</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>imap_robots</exec_depend>
+  <exec_depend>gp_node</exec_depend>
   <export><build_type>ament_python</build_type></export>
 </package>

@@ -45,6 +45,11 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("action", choices=["info"])
     b.add_argument("file")
 
+    v = sub.add_parser("view", help="a recorded run as a rerun recording: imap view bags/run.mcap")
+    v.add_argument("bag")
+    v.add_argument("--rrd", default=None, help="the .rrd to write (default: the bag's path with .rrd)")
+    v.add_argument("--spawn", action="store_true", help="also show it in a live rerun viewer")
+
     d = sub.add_parser("demo", help="pick-and-place end to end, recorded: imap demo --object soup_can")
     d.add_argument("--object", default="soup_can")
     d.add_argument("--support", default="kitchen_table", help="where to place it (a support of the scene)")
@@ -78,6 +83,8 @@ def main(argv=None) -> int:
         from .record import run
     elif args.verb == "bag":
         from .baginfo import run
+    elif args.verb == "view":
+        from .view import run
     elif args.verb == "up":
         from .up import run
     elif args.verb == "demo":

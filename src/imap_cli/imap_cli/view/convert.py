@@ -1,0 +1,110 @@
+"""A recorded run (rosbag2 MCAP) as a rerun recording, on the timeline `bag_time` (log times).
+
+    /objmod/objects                   world/objects/<id>      meshes and poses
+    /qarm/state                       world/robot/<geometry>  collision geometry, FK at RATE Hz
+    /gp/grasp                         world/grasp             the chosen grasp
+    /gp/plan_grasp(_set) replies      world/grasps/<request>  candidates coloured by quality
+    /gp/path                          world/path/{tool,base}  the planned path as line strips
+    /imap/state                       imap/state              the supervisor's states (text log)
+"""
+from __future__ import annotations
+
+import numpy as np
+import rerun as rr
+
+from gp_node.node import DEFAULT_FRICTION
+from imap_robots import joint_state
+
+from .. import bagfile
+from . import grasps, robot
+from .objects import Objects
+
+TIMELINE = "bag_time"
+RATE = 20.0                   # Hz of bag time: robot configurations kept at most
+REQUEST, REPLY = 1, 2         # service_msgs/ServiceEventInfo: REQUEST_RECEIVED, RESPONSE_SENT
+FLOOR = 0.01                  # m: the base's path just above the floor
+TOPICS = ("/objmod/objects", "/qarm/state", "/gp/grasp", "/gp/plan_grasp/_service_event",
+          "/gp/plan_grasp_set/_service_event", "/gp/path", "/imap/state")
+
+
+def stamps(times_ns) -> np.ndarray:
+    """Log times (ns since the epoch) as rerun timestamps."""
+    return np.asarray(times_ns, dtype=np.int64).astype("datetime64[ns]")
+
+
+def downsample(times_ns, rate: float = RATE) -> np.ndarray:
+    """Indices of the first sample in each 1/rate s of time, and of the last sample."""
+    bins = (np.asarray(times_ns) - times_ns[0]) // int(1e9 / rate)
+    return np.union1d(np.flatnonzero(np.r_[True, np.diff(bins) > 0]), [len(bins) - 1])
+
+
+class Converter:
+    def __init__(self, rec: rr.RecordingStream):
+        self.rec = rec
+        self.objects = Objects(rec)
+        self.robot, self.now = None, 0
+        self.times, self.qs = [], []    # every /qarm/state: log time, full configuration
+        self.mu = DEFAULT_FRICTION       # of the last grasp request
+        self.handlers = {
+            "/objmod/objects": self.objects.log, "/qarm/state": self.state,
+            "/gp/grasp": lambda g: grasps.log(rec, "world/grasp", [g], self.mu),
+            "/gp/plan_grasp/_service_event": lambda e: self.grasp_event(e, "world/grasps/plan_grasp"),
+            "/gp/plan_grasp_set/_service_event": lambda e: self.grasp_event(e, "world/grasps/plan_grasp_set"),
+            "/gp/path": self.path, "/imap/state": self.supervisor,
+        }
+
+    def run(self, messages) -> None:
+        """Log (topic, log time ns, message) in time order, then the robot's motion."""
+        self.rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        for topic, t, msg in messages:
+            self.now = t
+            self.rec.set_time(TIMELINE, timestamp=np.datetime64(t, "ns"))
+            self.handlers[topic](msg)
+        if self.qs:
+            keep = downsample(self.times)
+            robot.log(self.rec, self.robot, rr.TimeColumn(TIMELINE, timestamp=stamps(self.times)[keep]),
+                      np.array(self.qs)[keep])
+
+    def state(self, msg) -> None:
+        """A /qarm/state: the full configuration (missing joints from the previous one), kept."""
+        self.robot = self.robot or robot.for_joints(msg.name)
+        self.times.append(self.now)
+        self.qs.append(joint_state.from_msg(self.robot, msg, self.qs[-1] if self.qs else None))
+
+    def grasp_event(self, event, root: str) -> None:
+        """A grasp request sets the friction of the cones; its reply shows its grasps (a failed
+        one clears them): plan_grasp's best, or plan_grasp_set's ranked set."""
+        if event.info.event_type == REQUEST and event.request:
+            self.mu = event.request[0].friction or DEFAULT_FRICTION
+        elif event.info.event_type == REPLY and event.response:
+            reply = event.response[0]
+            chosen = (list(reply.grasps) if hasattr(reply, "grasps") else [reply.grasp]) if reply.success else []
+            grasps.log(self.rec, root, chosen, self.mu)
+
+    def path(self, msg) -> None:
+        """An untimed path: the tool's and the base's line strips (FK of each configuration)."""
+        if not msg.points:
+            self.rec.log("world/path", rr.Clear(recursive=True))
+            return
+        model = self.robot or robot.for_joints(msg.joint_names)
+        idx = joint_state.indices(model, list(msg.joint_names))
+        qs = np.tile(self.qs[-1] if self.qs else model.neutral(), (len(msg.points), 1))
+        qs[:, idx] = [p.positions for p in msg.points]
+        base = np.c_[qs[:, model.base_idx[:2]], np.full(len(qs), FLOOR)]
+        tool = robot.frame_positions(model, qs)
+        self.rec.log("world/path/tool", rr.LineStrips3D([tool], colors=(60, 120, 240)))
+        self.rec.log("world/path/base", rr.LineStrips3D([base], colors=(240, 180, 40)))
+
+    def supervisor(self, msg) -> None:
+        """/imap/state: the machine's state, with the last operator called and its flag."""
+        text, level = f"{msg.task or 'idle'}: {msg.state}", rr.TextLogLevel.INFO
+        if msg.calls:
+            c = msg.calls[-1]
+            text += f"  (last {c.name} {c.request}: {'ok' if c.flag else c.exception} in {c.seconds:.2f} s)"
+            level = rr.TextLogLevel.INFO if c.flag else rr.TextLogLevel.WARN
+        self.rec.log("imap/state", rr.TextLog(text, level=level))
+
+
+def read(bag: str) -> list:
+    """The messages of TOPICS in the bag, decoded (OSError, ValueError if it cannot be read)."""
+    return list(bagfile.read(bag, TOPICS))
