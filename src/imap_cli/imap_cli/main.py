@@ -49,6 +49,11 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--delay", type=float, default=0.5, help="play: s between creating publishers and the first message")
     b.add_argument("--hold", action="store_true", help="play: keep the latched posters after the end, until Ctrl-C")
 
+    v = sub.add_parser("view", help="a recorded run as a rerun recording: imap view bags/run.mcap")
+    v.add_argument("bag")
+    v.add_argument("--rrd", default=None, help="the .rrd to write (default: the bag's path with .rrd)")
+    v.add_argument("--spawn", action="store_true", help="also show it in a live rerun viewer")
+
     d = sub.add_parser("demo", help="pick-and-place end to end, recorded: imap demo --object soup_can")
     d.add_argument("--object", default="soup_can")
     d.add_argument("--support", default="kitchen_table", help="where to place it (a support of the scene)")
@@ -84,6 +89,8 @@ def main(argv=None) -> int:
         from .play import run
     elif args.verb == "bag":
         from .baginfo import run
+    elif args.verb == "view":
+        from .view import run
     elif args.verb == "up":
         from .up import run
     elif args.verb == "demo":
