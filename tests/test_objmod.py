@@ -280,6 +280,9 @@ def test_attached_mug_follows_the_published_robot_state_until_detached(objmod_gr
     expected = robot.frame_pose(q1, "tool") @ offset
     followed = poster(client, lambda m: np.allclose(pose_of(by_id(m)["mug"]), expected, atol=1e-6))
     assert by_id(followed)["living_table"].pose == by_id(poster(client))["living_table"].pose
+    held = by_id(followed)["mug"]                      # the poster says it is held, and how
+    assert held.attached and not by_id(followed)["soup_can"].attached
+    np.testing.assert_allclose(mesh_msg.pose_matrix(held.pose_in_tool), offset, atol=1e-9)
 
     reply = client.call(Detach, "/objmod/detach", id="mug")
     assert reply.success, reply.detail
@@ -289,6 +292,7 @@ def test_attached_mug_follows_the_published_robot_state_until_detached(objmod_gr
     state_pub.publish(JointState(name=list(robot.names), position=q2.tolist()))
     time.sleep(0.5)                                   # several follow periods: the mug stays
     np.testing.assert_allclose(pose_of(by_id(poster(client))["mug"]), expected, atol=1e-6)
+    assert not by_id(poster(client))["mug"].attached
 
 
 def test_refusals_leave_the_world_unchanged_and_the_module_running(objmod_graph, client, state_pub, tmp_path):

@@ -70,6 +70,16 @@ def test_objects_furniture_and_the_held_can_follow_the_recorded_poses(pick_and_p
     assert np.linalg.norm(can[-1, :2] - table[-1, :2]) < 0.4 and can[-1, 2] > table[-1, 2]   # on it
 
 
+def test_the_held_can_moves_with_the_hand_between_objmod_updates(pick_and_place):
+    t_can, can = timed(pick_and_place["/world/objects/soup_can", False], "Transform3D:translation")
+    t_palm, palm = timed(pick_and_place["/world/robot/gripper_palm_0", False], "Transform3D:translation")
+    palm = dict(zip(t_palm, np.array(palm).reshape(-1, 3)))
+    gaps = [np.linalg.norm(p - palm[t]) for t, p in zip(t_can, np.array(can).reshape(-1, 3)) if t in palm]
+    objmod_updates = len([m for _, _, m in bagfile.read(BAG, ["/objmod/objects"])])
+    assert len(gaps) > 2 * objmod_updates                                         # at the robot's pace
+    assert np.ptp(gaps) < 1e-3, (min(gaps), max(gaps))                            # rigidly held
+
+
 def test_grasp_candidates_contacts_cones_and_paths(pick_and_place):
     _, points = timed(pick_and_place["/world/grasps/plan_grasp_set/contacts", False], "Points3D:positions")
     _, colours = timed(pick_and_place["/world/grasps/plan_grasp_set/contacts", False], "Points3D:colors")

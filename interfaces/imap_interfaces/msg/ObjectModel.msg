@@ -11,3 +11,5 @@ geometry_msgs/Vector3[3] principal_axes   # object frame, by increasing moment
 float64[3] principal_moments
 bool fixed                           # part of the scene (table, shelf): never grasped
 bool support                         # fixed, and its upward faces are support surfaces (tables, shelves)
+bool attached                        # held by the robot: it follows the tool frame
+geometry_msgs/Pose pose_in_tool      # when attached: the object frame in the tool frame

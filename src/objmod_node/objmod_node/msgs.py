@@ -24,11 +24,15 @@ class MessageCache:
         for id in set(self._meshes) - set(ids):
             del self._meshes[id]
 
-    def model_msg(self, model: Model) -> ObjectModel:
+    def model_msg(self, model: Model, in_tool=None) -> ObjectModel:
+        """`in_tool`: the pose of an attached object in the tool frame (None: not attached)."""
         c, axes = model.center, model.axes
-        return ObjectModel(
+        msg = ObjectModel(
             id=model.id, source=model.source, mesh=self.mesh(model), pose=mesh_msg.matrix_pose(model.pose),
             mass=float(model.mass), center_of_mass=Point(x=float(c[0]), y=float(c[1]), z=float(c[2])),
             inertia=[float(x) for x in model.inertia.reshape(-1)],
             principal_axes=[Vector3(x=float(a[0]), y=float(a[1]), z=float(a[2])) for a in axes.T],
             principal_moments=[float(x) for x in model.moments], fixed=model.fixed, support=model.support)
+        if in_tool is not None:
+            msg.attached, msg.pose_in_tool = True, mesh_msg.matrix_pose(in_tool)
+        return msg

@@ -81,7 +81,7 @@ def publish(c) -> None:
     with ids.lock:
         models = list(ids.world.models.values())
         ids.cache.forget_others([x.id for x in models])
-        msg = Objects(objects=[ids.cache.model_msg(x) for x in models])
+        msg = Objects(objects=[ids.cache.model_msg(x, ids.world.attached.get(x.id)) for x in models])
     msg.header.stamp = c.module.node.get_clock().now().to_msg()
     msg.header.frame_id = "world"
     c.write("objects", msg)

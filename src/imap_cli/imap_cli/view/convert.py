@@ -1,6 +1,6 @@
 """A recorded run (rosbag2 MCAP) as a rerun recording, on the timeline `bag_time` (log times).
 
-    /objmod/objects                   world/objects/<id>      meshes and poses
+    /objmod/objects                   world/objects/<id>      meshes and poses (held: with the tool)
     /qarm/state                       world/robot/<geometry>  collision geometry, FK at RATE Hz
     /gp/grasp                         world/grasp             the chosen grasp
     /gp/plan_grasp(_set) replies      world/grasps/<request>  candidates coloured by quality
@@ -46,7 +46,7 @@ class Converter:
         self.times, self.qs = [], []    # every /qarm/state: log time, full configuration
         self.mu = DEFAULT_FRICTION       # of the last grasp request
         self.handlers = {
-            "/objmod/objects": self.objects.log, "/qarm/state": self.state,
+            "/objmod/objects": lambda m: self.objects.log(m, self.now), "/qarm/state": self.state,
             "/gp/grasp": lambda g: grasps.log(rec, "world/grasp", [g], self.mu),
             "/gp/plan_grasp/_service_event": lambda e: self.grasp_event(e, "world/grasps/plan_grasp"),
             "/gp/plan_grasp_set/_service_event": lambda e: self.grasp_event(e, "world/grasps/plan_grasp_set"),
@@ -62,8 +62,9 @@ class Converter:
             self.handlers[topic](msg)
         if self.qs:
             keep = downsample(self.times)
-            robot.log(self.rec, self.robot, rr.TimeColumn(TIMELINE, timestamp=stamps(self.times)[keep]),
-                      np.array(self.qs)[keep])
+            qs = np.array(self.qs)[keep]
+            robot.log(self.rec, self.robot, rr.TimeColumn(TIMELINE, timestamp=stamps(self.times)[keep]), qs)
+            self.objects.follow(np.asarray(self.times)[keep], robot.frame_poses(self.robot, qs), TIMELINE)
 
     def state(self, msg) -> None:
         """A /qarm/state: the full configuration (missing joints from the previous one), kept."""

@@ -37,10 +37,15 @@ def placements(robot, qs) -> np.ndarray:
     return out
 
 
+def frame_poses(robot, qs, frame: str = "tool") -> np.ndarray:
+    """(N, 4, 4): `frame` in the world at each configuration."""
+    data = robot.data()
+    return np.array([robot.frame_pose(q, frame, data) for q in qs]).reshape(-1, 4, 4)
+
+
 def frame_positions(robot, qs, frame: str = "tool") -> np.ndarray:
     """(N, 3): where `frame` is at each configuration."""
-    data = robot.data()
-    return np.array([robot.frame_pose(q, frame, data)[:3, 3] for q in qs]).reshape(-1, 3)
+    return frame_poses(robot, qs, frame)[:, :3, 3]
 
 
 def log(rec: rr.RecordingStream, robot, times: rr.TimeColumn, qs, root: str = "world/robot") -> None:
