@@ -15,6 +15,7 @@ import subprocess
 import sys
 import threading
 import time
+from types import SimpleNamespace
 
 POS_TOL, ANGLE_TOL = 0.01, math.radians(5.0)
 PLANNING = {"SP_op", "SG_op", "CT_op", "PP_op", "choose"}
@@ -129,6 +130,9 @@ def run(args) -> int:
           f"(planning {planning:.1f} s, execution {motion:.1f} s); whole demo {wall:.1f} s")
     print(f"object at ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}): {d * 1000:.1f} mm and {math.degrees(ang):.2f} deg "
           f"from the target -> {'OK' if ok else 'FAILED'}; recorded {args.bag}")
+    from .view import run as view   # the run as a rerun recording next to the bag
+
+    view(SimpleNamespace(bag=args.bag, rrd=None, spawn=False))
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"success": bool(rep.success), "exception": rep.exception, "ok": ok, "distance": d,
