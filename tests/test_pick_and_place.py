@@ -40,6 +40,7 @@ def test_the_soup_can_ends_on_the_kitchen_table_and_every_operator_flag_is_true(
     last = {c["state"]: c for c in summary["calls"]}
     assert all(last[s]["flag"] for s in OPERATOR_STATES), summary["calls"]
     assert "OK" in run.stdout and "planning" in run.stdout
+    assert os.path.getsize(os.path.join(os.path.dirname(summary["bag"]), "run.rrd")) > 100_000   # its pictures
 
 
 def test_the_recorded_bag_holds_posters_requests_and_replies(demo):
