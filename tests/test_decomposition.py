@@ -65,3 +65,25 @@ def test_planes_that_miss_and_open_meshes_are_refused():
     with pytest.raises(DecompositionError) as e:
         split(open_box, (0, 0, 1), (0, 0, 0))
     assert e.value.name == "gp::not_watertight"
+
+
+def bottle():
+    """A 12 cm wide body (wider than the gripper opens) with a 3 cm neck: thesis Fig. 4.11."""
+    T = trimesh.transformations.translation_matrix
+    return trimesh.boolean.union([trimesh.creation.cylinder(0.06, 0.22, sections=40, transform=T((0, 0, 0.11))),
+                                  trimesh.creation.cylinder(0.015, 0.13, sections=24, transform=T((0, 0, 0.275)))],
+                                 engine="manifold")
+
+
+def test_the_non_convex_planner_grasps_a_bottle_by_its_neck():
+    from gp_node.nonconvex import plan_by_parts
+    from gp_node.planner import ObjectModel
+    from imap_robots import load
+
+    robot, obj = load("gripper3"), ObjectModel.build(bottle())
+    whole, counts, tried = plan_by_parts(robot, obj, np.eye(4), free_hand=True)
+    assert not whole and tried == 0 and counts.force_closure < 50                # Alg. 7 alone: none
+    grasps, counts, tried = plan_by_parts(robot, obj, np.eye(4), free_hand=True, method="inertial_axes")
+    assert grasps and tried >= 1 and counts.reachable == len(grasps)
+    assert all(g.contacts[:, 2].min() > 0.22 for g in grasps)                     # all on the neck
+    assert np.all(np.diff([g.quality for g in grasps]) <= 0)                      # ranked

@@ -94,3 +94,44 @@ def test_refusals_name_their_exception_and_the_module_keeps_serving(gp_graph, cl
     assert too_big.counts.generated > 0 and too_big.counts.within_stroke == 0
     assert "0 within the end effector's reach" in too_big.detail
     assert client.call(PlanGrasp, "/gp/plan_grasp", mesh=mesh, free_hand=True, timeout=60).success
+
+
+def bottle_mesh():
+    from test_decomposition import bottle
+
+    b = bottle()
+    return b, mesh_msg.from_arrays(b.vertices, b.faces)
+
+
+def test_the_non_convex_planner_grasps_the_bottle_that_alg_7_cannot(gp_graph, client):
+    _, mesh = bottle_mesh()
+    whole = client.call(PlanGrasp, "/gp/plan_grasp", mesh=mesh, free_hand=True, timeout=60)
+    assert not whole.success and whole.exception == "gp::no_grasp" and whole.counts.components == 0
+    parts = client.call(PlanGraspSet, "/gp/plan_grasp_set", mesh=mesh, free_hand=True,
+                        decomposition="inertial_axes", timeout=60)
+    assert parts.success, parts.detail
+    assert parts.counts.components >= 1 and "components (inertial_axes" in parts.detail
+    assert all(min(c.z for c in g.contacts) > 0.22 for g in parts.grasps)       # on the neck
+    bad = client.call(PlanGrasp, "/gp/plan_grasp", mesh=mesh, free_hand=True, decomposition="voronoi", timeout=60)
+    assert not bad.success and bad.exception == "genom::bad_input" and "inertial_axes" in bad.detail
+
+
+def test_decompose_od_op(gp_graph, client):
+    from imap_interfaces.srv import Decompose
+
+    solid, mesh = bottle_mesh()
+    pairs = client.call(Decompose, "/gp/decompose", mesh=mesh, axis=-1, timeout=60)
+    assert pairs.success, pairs.detail
+    assert len(pairs.parts) == 6 and pairs.concavity > 0.04                      # the shoulder's notch
+    for k in range(3):                                                           # each pair is the bottle
+        assert pairs.volumes[2 * k] + pairs.volumes[2 * k + 1] == pytest.approx(solid.volume, rel=1e-4)
+    across = client.call(Decompose, "/gp/decompose", mesh=mesh, timeout=60)      # axis 0: the length
+    assert len(across.parts) == 2 and across.volumes == pytest.approx(pairs.volumes[:2])
+    box = trimesh.creation.box((0.05, 0.04, 0.12))
+    cases = [(dict(object_id="ghost"), "gp::unknown_object"), (dict(mesh=mesh, method="voronoi"), "genom::bad_input"),
+             (dict(mesh=mesh, axis=3), "genom::bad_input"), (dict(), "genom::bad_input")]
+    for fields, exception in cases:
+        reply = client.call(Decompose, "/gp/decompose", timeout=60, **fields)
+        assert not reply.success and reply.exception == exception, (fields.keys(), reply.exception, reply.detail)
+    flat = client.call(Decompose, "/gp/decompose", mesh=mesh_msg.from_arrays(box.vertices, box.faces), timeout=60)
+    assert flat.success and flat.concavity < 1e-6                                # a box: convex

@@ -10,3 +10,4 @@ float64 seconds_quality
 float64 seconds_collision
 float64 seconds_reach
 float64 seconds_total
+uint32 components         # components of the object planned on (Alg. 15; 0: the whole object only)

@@ -13,6 +13,8 @@
                                         goal_in_collision, no_path };
       activity stable_placements (SP_op) { throws unknown_object, unknown_support, no_placement };
       activity check_compatibility (CT_op) { throws unknown_object, incompatible };
+      activity decompose (OD_op)      { throws unknown_object, not_watertight, degenerate_mesh,
+                                        no_partition };
 """
 from __future__ import annotations
 
@@ -27,16 +29,17 @@ from trajectory_msgs.msg import JointTrajectory
 
 from genom import ETHER, Activity, BadInput, Component, GenomError, Input, Poster, Task
 from imap_interfaces.msg import Grasp, GraspCounts, Objects, Placement
-from imap_interfaces.srv import CheckCompatibility, PlanGrasp, PlanGraspSet, PlanPath, StablePlacements
+from imap_interfaces.srv import CheckCompatibility, Decompose, PlanGrasp, PlanGraspSet, PlanPath, StablePlacements
 from imap_robots import fingertip_placement, joint_state, load, mesh_msg
 from imap_robots import params as P
 from imap_robots.scene import Scene
 from imap_robots.tool_line import offset_configuration, tool_line
 
-from . import path_planning, placements, world
+from . import decomposition, path_planning, placements, world
 from .compatibility import placing_configuration
 from .mesh_check import MeshError, checked_mesh
-from .planner import ObjectModel, plan, with_linf
+from .nonconvex import METHODS, plan_by_parts
+from .planner import ObjectModel, with_linf
 
 APPROACH = 0.08   # m: straight pre-grasp approach along the tool's Z (plan_approach)
 LIFT = 0.05       # m: transfer paths lift the object this much first, lower it last
@@ -58,6 +61,8 @@ def check(c):
         raise BadInput("friction and time_budget must be >= 0")
     if not r.object_id and not r.mesh.triangles:
         raise BadInput("no object: give object_id or a mesh")
+    if r.decomposition not in ("", *METHODS):
+        raise BadInput(f"unknown decomposition {r.decomposition!r} (one of {', '.join(METHODS)}, or none)")
 
 
 def _objects(a, *needed, wait: float = 5.0):
@@ -140,9 +145,16 @@ def _search(a, collect):
     r = a.req
     robot, model, note, pose, obstacles, start = _problem(a)
     mu = r.friction or DEFAULT_FRICTION
-    grasps, counts = plan(robot, model, pose, obstacles, free_hand=r.free_hand, seed=r.seed,
-                          collect=collect, friction=mu, time_budget=r.time_budget, start=start)
+    try:
+        grasps, counts, parts = plan_by_parts(robot, model, pose, obstacles, method=r.decomposition,
+                                              free_hand=r.free_hand, seed=r.seed, collect=collect,
+                                              friction=mu, time_budget=r.time_budget, start=start)
+    except decomposition.DecompositionError as e:
+        raise GenomError(e.name, f"decomposing the object (no grasp on it whole): {e.detail}") from None
     a.rep.counts = counts_msg(counts)
+    a.rep.counts.components = parts
+    if grasps and parts:
+        note = "; ".join(x for x in (note, f"grasps on its components ({r.decomposition}, {parts} tried)") if x)
     if not grasps:
         if counts.collision_free and not r.free_hand:
             raise GenomError("gp::unreachable", f"no collision-free robot configuration reaches "
@@ -327,6 +339,8 @@ def stable_placements(a):
     r = a.req
     if not r.object_id and not r.mesh.triangles:
         raise BadInput("no object: give object_id or a mesh")
+    if r.decomposition not in ("", *METHODS):
+        raise BadInput(f"unknown decomposition {r.decomposition!r} (one of {', '.join(METHODS)}, or none)")
     objs, model = _object(a, r.object_id, r.mesh)
     support = objs.get(r.support_id)
     if support is None:
@@ -396,6 +410,35 @@ def check_compatibility(a):
     return ETHER
 
 
+def check_decompose(c):
+    r = c.req
+    if not r.object_id and not r.mesh.triangles:
+        raise BadInput("no object: give object_id or a mesh")
+    if r.method not in ("", *METHODS):
+        raise BadInput(f"unknown method {r.method!r} (one of {', '.join(METHODS)})")
+    if not -1 <= r.axis <= 2 or r.threshold < 0:
+        raise BadInput(f"axis {r.axis} (-1, 0, 1 or 2) or threshold {r.threshold} (>= 0) out of range")
+
+
+def decompose(a):
+    t0 = time.perf_counter()
+    r = a.req
+    _, model = _object(a, r.object_id, r.mesh)
+    try:
+        if r.method == "approximate_convex":
+            parts = decomposition.approximate_convex(model.mesh, r.threshold or 0.05)
+        else:
+            pairs = decomposition.inertial_axes_pairs(model.mesh)
+            parts = [p for pair in (pairs if r.axis < 0 else [pairs[r.axis]]) for p in pair]
+    except decomposition.DecompositionError as e:
+        raise GenomError(e.name, e.detail) from None
+    a.rep.parts = [mesh_msg.from_arrays(p.vertices, p.faces) for p in parts]
+    a.rep.volumes = [float(p.volume) for p in parts]
+    a.rep.concavity = decomposition.concavity(model.mesh)
+    a.rep.seconds = time.perf_counter() - t0
+    return ETHER
+
+
 def plan_grasp_set(a):
     robot, model, pose, grasps, mu = _search(a, a.req.max_grasps or SET_SIZE)
     a.rep.grasps = [grasp_msg(robot, a.req.object_id, g, a.req.free_hand) for g in grasps]
@@ -427,6 +470,9 @@ component = Component(
         Activity("check_compatibility", CheckCompatibility, task="planner",
                  throws=["unknown_object", "incompatible"],
                  codels={"start": check_compatibility}),
+        Activity("decompose", Decompose, task="planner", validate=check_decompose,
+                 throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_partition"],
+                 codels={"start": decompose}),
     ],
 )
 

@@ -78,6 +78,13 @@ class ObjectModel:
         extents = local.max(0) - local.min(0)
         return cls(mesh, inert, extents, Caster(mesh), collision.mesh_bvh(mesh.vertices, mesh.faces))
 
+    def part(self, mesh) -> "ObjectModel":
+        """A component of this object (thesis Alg. 15) as the source of grasp frames: its own
+        inertial axes, extents and vertices, but this object's surface for the contacts."""
+        inert = inertia(mesh)
+        local = (mesh.vertices - inert.center) @ inert.axes
+        return ObjectModel(mesh, inert, local.max(0) - local.min(0), self.caster, self.bvh)
+
 
 FIELDS = ("frames", "points", "normals", "faces", "fingers", "valid")
 
@@ -121,7 +128,8 @@ def candidates(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, 
 
 def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free_hand=False,
          seed: int = 0, collect: int = 20, friction: float = 0.5, time_budget: float = 0.0,
-         start=None, m: int = 8, later: bool = True) -> tuple[list[Grasp], Counts]:
+         start=None, m: int = 8, later: bool = True, part: ObjectModel | None = None
+         ) -> tuple[list[Grasp], Counts]:
     """Grasps of `obj` at `object_pose` among `obstacles` [(name, v, f, pose)], best first.
 
     As Alg. 7: candidates are taken in generation order (mass centre first, least tilted first)
@@ -131,21 +139,25 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
     `later`: if the first frames (Alg. 8's defaults) gave force-closure candidates but none passed
     the collision and reach filters (an obstacle or the support in the way), the later frames of
     later_batches (from above, more orientations and positions) are tried too. An object for which
-    no first frame gave a force-closure grasp is left alone (too big or too small for the hand)."""
+    no first frame gave a force-closure grasp is left alone (too big or too small for the hand).
+
+    `part` (ObjectModel.part): the frames come from that component of the object (Alg. 15); the
+    contacts, collisions and quality are still the whole object's."""
     t0 = time.perf_counter()
     counts = Counts()
     sec = dict.fromkeys(("generate", "force_closure", "quality", "collision", "reach"), 0.0)
     pose = np.asarray(object_pose, float)
     hand = scene = None
     found = []                                      # (candidate, configuration)
-    batches = candidate_batches(robot, obj)
+    source = obj if part is None else part
+    batches = candidate_batches(robot, source)
     down = np.linalg.inv(pose[:3, :3]) @ np.array([0.0, 0.0, -1.0])
     first = True
     while len(found) < max(1, collect) and not (time_budget and time.perf_counter() - t0 > time_budget):
         ta = time.perf_counter()
         c = next(batches, None)
         if c is None and first and later and not found and counts.force_closure:
-            first, batches = False, later_batches(robot, obj, down)
+            first, batches = False, later_batches(robot, source, down)
             c = next(batches, None)
         if c is None:
             break

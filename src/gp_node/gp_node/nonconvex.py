@@ -1,0 +1,69 @@
+"""The non-convex grasp planner (thesis 4.5.1, Alg. 15): when the whole object gives no grasp,
+its components may. The object is decomposed; grasp frames are generated on each component, the
+largest first (its inertial axes and extents: ObjectModel.part), while the contacts, collisions and
+quality stay the whole object's; the components that gave none are decomposed again, until grasps
+are found or LEVELS decompositions were made. The grasps of the level that found some are ranked by
+quality (Fig. 4.11: a bottle whose body is too wide for the hand is grasped by its neck).
+
+Inertial-axes decomposition cuts each component in two across its length (the plane normal to its
+axis of smallest moment, through its mass centre: Alg. 12); the approximate convex decomposition
+gives all its components at once (one level).
+"""
+from __future__ import annotations
+
+import time
+
+from . import decomposition
+from .planner import Counts, plan
+
+METHODS = ("inertial_axes", "approximate_convex")
+LEVELS = {"inertial_axes": 3, "approximate_convex": 1}
+SMALLEST = 0.02   # of the object's volume: smaller components are left ("small and less interesting")
+
+
+def components(mesh, method: str, threshold: float = 0.05) -> list:
+    """One decomposition step of `mesh`, largest component first."""
+    if method == "inertial_axes":
+        parts = list(decomposition.inertial_axes_pairs(mesh)[0])
+    else:
+        parts = decomposition.approximate_convex(mesh, threshold)
+    return sorted(parts, key=lambda p: -p.volume)
+
+
+def add(total: Counts, counts: Counts) -> None:
+    for name in ("generated", "within_stroke", "force_closure", "collision_free", "reachable"):
+        setattr(total, name, getattr(total, name) + getattr(counts, name))
+    for name, s in counts.seconds.items():
+        total.seconds[name] = total.seconds.get(name, 0.0) + s
+
+
+def plan_by_parts(robot, obj, pose, obstacles=(), *, method: str = "", threshold: float = 0.05,
+                  collect: int = 20, time_budget: float = 0.0, **kw):
+    """Alg. 15: (grasps best first, counts, components tried). `method` "" plans on the whole
+    object only (Alg. 7)."""
+    t0 = time.perf_counter()
+    grasps, counts = plan(robot, obj, pose, obstacles, collect=collect, time_budget=time_budget, **kw)
+    tried = 0
+    if grasps or not method:
+        return grasps, counts, tried
+    level, floor = [obj.mesh], SMALLEST * obj.inertia.volume
+    for _ in range(LEVELS[method]):
+        found, undecided = [], []
+        for mesh in level:
+            for part in components(mesh, method, threshold):
+                left = time_budget - (time.perf_counter() - t0) if time_budget else 0.0
+                if part.volume < floor or len(found) >= collect or (time_budget and left <= 0):
+                    continue
+                g, c = plan(robot, obj, pose, obstacles, collect=collect - len(found), time_budget=left,
+                            part=obj.part(part), **kw)
+                tried += 1
+                add(counts, c)
+                found += g
+                if not g:
+                    undecided.append(part)
+        if found:
+            counts.seconds["total"] = time.perf_counter() - t0
+            return sorted(found, key=lambda g: -g.quality), counts, tried
+        level = undecided
+    counts.seconds["total"] = time.perf_counter() - t0
+    return [], counts, tried
