@@ -34,7 +34,7 @@ def checked_mesh(vertices, faces) -> tuple[trimesh.Trimesh, str]:
         raise MeshError("genom::bad_input", "mesh vertices hold NaN or infinity")
     if f.min() < 0 or f.max() >= len(v):
         raise MeshError("genom::bad_input", f"triangles index vertices outside 0..{len(v) - 1}")
-    mesh = trimesh.Trimesh(v, f, process=True, validate=True)
+    mesh = trimesh.Trimesh(v, f, process=True)   # not validate: dropping degenerate triangles opens a closed mesh
     notes = []
     if len(mesh.faces) < 4 or mesh.area <= 0:
         raise MeshError("gp::degenerate_mesh", "the mesh has no area (all triangles degenerate)")
