@@ -115,3 +115,29 @@ def test_record_a_demo_run_with_posters_requests_replies_and_qos(client, tmp_pat
     lines = {line.split()[0]: line.split()[1:] for line in info.stdout.splitlines() if line.startswith("  /")}
     assert lines["/demo/wait/_service_event"] == ["imap_interfaces/srv/Wait_Event", "2"]
     assert lines["/demo/value"][0] == "std_msgs/msg/Float64" and "Duration:" in info.stdout
+
+
+def test_messages_recorded_with_other_definitions_are_skipped_not_misread(tmp_path, capsys):
+    """A bag of an older version: messages whose recorded fields differ from the installed type's."""
+    from rclpy.qos import QoSProfile
+
+    from imap_cli import bagfile
+    from imap_interfaces.msg import ImapState
+
+    path = str(tmp_path / "old.mcap")
+    bag = bagfile.BagWriter(path)
+    bag._schemas["imap_interfaces/msg/ImapState"] = bag._mcap.register_schema(
+        name="imap_interfaces/msg/ImapState", encoding="ros2msg", data=b"string state\nint32 since\n")
+    qos = bagfile.qos_yaml([QoSProfile(depth=1)])
+    bag.add_topic("/imap/state", "imap_interfaces/msg/ImapState", qos)
+    bag.add_topic("/demo/state", "imap_interfaces/msg/ImapState", qos)
+    bag.topics["/demo/state"]["channel"] = bag._mcap.register_channel(
+        topic="/demo/state", message_encoding="cdr", schema_id=bag._mcap.register_schema(
+            name="imap_interfaces/msg/ImapState", encoding="ros2msg",
+            data=("# comments may differ\n" + bagfile.full_text("imap_interfaces/msg/ImapState")).encode()))
+    for topic in ("/imap/state", "/demo/state"):
+        bag.write(topic, serialize_message(ImapState(state="done")), 10**9)
+    bag.close()
+    read = list(bagfile.read(path))
+    assert [(t, m.state) for t, _, m in read] == [("/demo/state", "done")]
+    assert "skipped 1 messages" in capsys.readouterr().err

@@ -339,8 +339,6 @@ def stable_placements(a):
     r = a.req
     if not r.object_id and not r.mesh.triangles:
         raise BadInput("no object: give object_id or a mesh")
-    if r.decomposition not in ("", *METHODS):
-        raise BadInput(f"unknown decomposition {r.decomposition!r} (one of {', '.join(METHODS)}, or none)")
     objs, model = _object(a, r.object_id, r.mesh)
     support = objs.get(r.support_id)
     if support is None:

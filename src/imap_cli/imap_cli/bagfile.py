@@ -8,6 +8,7 @@ metadata.yaml as `serialized_metadata`, version 8). `ros2 bag info|play` read it
 from __future__ import annotations
 
 import os
+import sys
 
 import yaml
 from mcap.exceptions import McapError
@@ -98,11 +99,32 @@ class BagWriter:
 def read(path: str, topics=None):
     """(topic, log time ns, message) of `topics` (None: all) in log-time order, decoded with
     rclpy (mcap-ros2-support refuses the `_Event` type names of service events); ValueError if
-    `path` is not a readable MCAP file."""
+    `path` is not a readable MCAP file. Messages whose recorded definition differs from the
+    installed one (a bag of an older version) are skipped, and counted on stderr at the end."""
+    same, skipped = {}, {}
     with open(path, "rb") as f:
         try:
             for schema, channel, message in make_reader(f).iter_messages(topics=topics):
-                msg = deserialize_message(message.data, import_type(schema.name))
-                yield channel.topic, message.log_time, msg
+                if schema.id not in same:
+                    same[schema.id] = _installed(schema)
+                if not same[schema.id]:
+                    skipped[channel.topic] = skipped.get(channel.topic, 0) + 1
+                    continue
+                yield channel.topic, message.log_time, deserialize_message(message.data, import_type(schema.name))
         except McapError as e:
             raise ValueError(f"{path}: not a readable MCAP file ({type(e).__name__}: {e})") from e
+    if skipped:
+        print(f"{path}: skipped {sum(skipped.values())} messages recorded with other definitions than the "
+              f"installed ones: " + ", ".join(f"{t} ({n})" for t, n in sorted(skipped.items())), file=sys.stderr)
+
+
+def _installed(schema) -> bool:
+    """The type is installed with the fields the bag recorded (comments aside)."""
+    try:
+        return _fields(full_text(schema.name)) == _fields(schema.data.decode())
+    except (ImportError, AttributeError, ValueError, OSError):
+        return False
+
+
+def _fields(definition: str) -> list[str]:
+    return [" ".join(line.split("#")[0].split()) for line in definition.splitlines() if line.split("#")[0].strip()]

@@ -20,7 +20,8 @@ class Row:
 
 PICK_AND_PLACE = (
     Row("placements", "SP_op", "/gp/stable_placements", "grasps", "!imap::no_placement"),
-    Row("grasps", "SG_op", "/gp/plan_grasp_set", "compatibility", "!imap::no_grasp"),
+    Row("grasps", "SG_op", "/gp/plan_grasp_set (OD_op: on its parts if none whole)", "compatibility",
+        "!imap::no_grasp"),
     Row("compatibility", "CT_op", "/gp/check_compatibility", "transit", "next_grasp"),
     Row("next_grasp", "choose", "(next ranked grasp)", "compatibility", "!imap::needs_regrasp"),
     Row("transit", "PP_op", "/gp/plan_path", "approach", "next_grasp"),

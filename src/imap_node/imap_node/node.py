@@ -73,8 +73,9 @@ def request(a, row):
         return "SP_op", StablePlacements.Request(object_id=r.object_id, support_id=r.support_id,
                                                  near=r.target.position, yaw=_yaw(r.target), max_placements=5)
     if row.state == "grasps":
+        # OD_op within SG_op: when the whole object gives no grasp, its components (Alg. 15)
         return "SG_op", PlanGraspSet.Request(object_id=r.object_id, end_effector=ee, seed=r.seed,
-                                             max_grasps=GRASP_SET)
+                                             max_grasps=GRASP_SET, decomposition="inertial_axes")
     if row.state == "compatibility":
         return "CT_op", CheckCompatibility.Request(object_id=r.object_id, grasp=s.grasps[s.k],
                                                    target=s.target, seed=r.seed)
