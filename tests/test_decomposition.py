@@ -87,3 +87,19 @@ def test_the_non_convex_planner_grasps_a_bottle_by_its_neck():
     assert grasps and tried >= 1 and counts.reachable == len(grasps)
     assert all(g.contacts[:, 2].min() > 0.22 for g in grasps)                     # all on the neck
     assert np.all(np.diff([g.quality for g in grasps]) <= 0)                      # ranked
+
+
+def test_double_grasps_hold_a_bar_by_its_two_halves_with_the_hands_apart():
+    from gp_node.double_grasp import Hands, plan_double
+    from gp_node.planner import ObjectModel
+    from imap_robots import load
+
+    robot = load("gripper3")
+    obj = ObjectModel.build(trimesh.creation.box((0.04, 0.04, 0.30)))          # 30 cm along z
+    first, second, parts, tried, counts = plan_double(robot, robot, obj, np.eye(4))
+    assert first is not None and tried == 1                                      # the pair across the length
+    sides = sorted([first.contacts[:, 2].mean(), second.contacts[:, 2].mean()])
+    assert sides[0] < -0.02 and sides[1] > 0.02                                  # one grasp on each half
+    assert Hands(robot, robot).apart(first, second) and not Hands(robot, robot).apart(first, first)
+    tiny = ObjectModel.build(trimesh.creation.box((0.01, 0.01, 0.01)))          # nothing to hold twice
+    assert plan_double(robot, robot, tiny, np.eye(4))[0] is None

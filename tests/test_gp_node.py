@@ -135,3 +135,25 @@ def test_decompose_od_op(gp_graph, client):
         assert not reply.success and reply.exception == exception, (fields.keys(), reply.exception, reply.detail)
     flat = client.call(Decompose, "/gp/decompose", mesh=mesh_msg.from_arrays(box.vertices, box.faces), timeout=60)
     assert flat.success and flat.concavity < 1e-6                                # a box: convex
+
+
+def test_plan_double_grasp_igp_op(gp_graph, client):
+    from imap_interfaces.srv import PlanDoubleGrasp
+
+    bar = trimesh.creation.box((0.04, 0.04, 0.30))
+    pose = np.eye(4)
+    pose[:3, 3] = (0.5, 0.2, 1.0)
+    reply = client.call(PlanDoubleGrasp, "/gp/plan_double_grasp", mesh=mesh_msg.from_arrays(bar.vertices, bar.faces),
+                        pose=mesh_msg.matrix_pose(pose), end_effector="gripper3", second_end_effector="barrett",
+                        timeout=60)
+    assert reply.success, reply.detail
+    assert reply.first.end_effector == "gripper3" and reply.second.end_effector == "barrett"
+    heights = sorted(np.mean([c.z for c in g.contacts]) for g in (reply.first, reply.second))
+    assert heights[0] < 0.98 and heights[1] > 1.02 and len(reply.components) == 2   # a half each, in the world
+    tiny = trimesh.creation.box((0.01, 0.01, 0.01))
+    for fields, exception in ((dict(mesh=mesh_msg.from_arrays(tiny.vertices, tiny.faces)), "gp::no_double_grasp"),
+                              (dict(object_id="ghost"), "gp::unknown_object"),
+                              (dict(mesh=mesh_msg.from_arrays(bar.vertices, bar.faces), second_end_effector="claw"),
+                               "genom::bad_input")):
+        bad = client.call(PlanDoubleGrasp, "/gp/plan_double_grasp", timeout=60, **fields)
+        assert not bad.success and bad.exception == exception, (bad.exception, bad.detail)

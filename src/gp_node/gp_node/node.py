@@ -15,6 +15,8 @@
       activity check_compatibility (CT_op) { throws unknown_object, incompatible };
       activity decompose (OD_op)      { throws unknown_object, not_watertight, degenerate_mesh,
                                         no_partition };
+      activity plan_double_grasp (IGP_op) { throws unknown_object, not_watertight, degenerate_mesh,
+                                        no_double_grasp };
 """
 from __future__ import annotations
 
@@ -29,7 +31,8 @@ from trajectory_msgs.msg import JointTrajectory
 
 from genom import ETHER, Activity, BadInput, Component, GenomError, Input, Poster, Task
 from imap_interfaces.msg import Grasp, GraspCounts, Objects, Placement
-from imap_interfaces.srv import CheckCompatibility, Decompose, PlanGrasp, PlanGraspSet, PlanPath, StablePlacements
+from imap_interfaces.srv import (CheckCompatibility, Decompose, PlanDoubleGrasp, PlanGrasp, PlanGraspSet, PlanPath,
+                                 StablePlacements)
 from imap_robots import fingertip_placement, joint_state, load, mesh_msg
 from imap_robots import params as P
 from imap_robots.scene import Scene
@@ -37,6 +40,7 @@ from imap_robots.tool_line import offset_configuration, tool_line
 
 from . import decomposition, path_planning, placements, world
 from .compatibility import placing_configuration
+from .double_grasp import plan_double
 from .mesh_check import MeshError, checked_mesh
 from .nonconvex import METHODS, plan_by_parts
 from .planner import ObjectModel, with_linf
@@ -437,6 +441,38 @@ def decompose(a):
     return ETHER
 
 
+def check_double(c):
+    r = c.req
+    for ee in (r.end_effector, r.second_end_effector):
+        if ee not in ("", *P.END_EFFECTORS):
+            raise BadInput(f"unknown end effector {ee!r} (one of {', '.join(P.END_EFFECTORS)})")
+    if r.friction < 0:
+        raise BadInput("friction must be >= 0")
+    if not r.object_id and not r.mesh.triangles:
+        raise BadInput("no object: give object_id or a mesh")
+
+
+def plan_double_grasp(a):
+    r = a.req
+    objs, model = _object(a, r.object_id, r.mesh)
+    pose = objs[r.object_id].pose if r.object_id else mesh_msg.pose_matrix(r.pose)
+    giver = load(r.end_effector or "gripper3")
+    receiver = load(r.second_end_effector or giver.end_effector)
+    mu = r.friction or DEFAULT_FRICTION
+    try:
+        first, second, parts, tried, counts = plan_double(giver, receiver, model, pose, friction=mu, seed=r.seed)
+    except decomposition.DecompositionError as e:
+        raise GenomError(e.name, f"decomposing the object: {e.detail}") from None
+    a.rep.pairs_tried, a.rep.counts = tried, counts_msg(counts)
+    if first is None:
+        raise GenomError("gp::no_double_grasp", f"no pair of components of {tried} gave two grasps with the hands "
+                         f"apart: {counts.summary()}")
+    a.rep.first = grasp_msg(giver, r.object_id, with_linf(model, pose, first, mu), True)
+    a.rep.second = grasp_msg(receiver, r.object_id, with_linf(model, pose, second, mu), True)
+    a.rep.components = [mesh_msg.from_arrays(p.vertices, p.faces) for p in parts]
+    return ETHER
+
+
 def plan_grasp_set(a):
     robot, model, pose, grasps, mu = _search(a, a.req.max_grasps or SET_SIZE)
     a.rep.grasps = [grasp_msg(robot, a.req.object_id, g, a.req.free_hand) for g in grasps]
@@ -468,6 +504,9 @@ component = Component(
         Activity("check_compatibility", CheckCompatibility, task="planner",
                  throws=["unknown_object", "incompatible"],
                  codels={"start": check_compatibility}),
+        Activity("plan_double_grasp", PlanDoubleGrasp, task="planner", validate=check_double,
+                 throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_double_grasp"],
+                 codels={"start": plan_double_grasp}),
         Activity("decompose", Decompose, task="planner", validate=check_decompose,
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_partition"],
                  codels={"start": decompose}),
