@@ -7,6 +7,7 @@ from collections import defaultdict
 
 import numpy as np
 import pytest
+import trimesh
 from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from rerun.chunk import RrdReader
@@ -150,6 +151,41 @@ def test_a_bag_without_robot_states_still_converts(tmp_path):
     cone = np.array(cones[0])[:grasps.EDGES + 1]                               # at (0.1, 0, 0), out along +x
     axis = (cone[1:] - cone[0]) / np.linalg.norm(cone[1:] - cone[0], axis=1, keepdims=True)
     assert np.allclose(axis[:, 0], np.cos(np.arctan(0.8)))                     # the request's friction
+
+
+def test_decomposition_parts_sit_on_their_object_and_double_grasps_show(tmp_path):
+    from geometry_msgs.msg import Point, Vector3
+    from imap_interfaces.msg import Grasp, ObjectModel, Objects
+    from imap_interfaces.srv import Decompose, PlanDoubleGrasp
+    from imap_robots import mesh_msg
+
+    box = trimesh.creation.box((0.04, 0.04, 0.3))
+    pose = np.eye(4)
+    pose[:3, 3] = (1.0, 2.0, 0.9)
+    bar = ObjectModel(id="bar", mesh=mesh_msg.from_arrays(box.vertices, box.faces), pose=mesh_msg.matrix_pose(pose))
+    halves = [trimesh.creation.box((0.04, 0.04, 0.15), transform=trimesh.transformations.translation_matrix((0, 0, z)))
+              for z in (0.075, -0.075)]
+    ask, parts = Decompose.Event(), Decompose.Event()
+    ask.info.event_type, ask.request = 1, [Decompose.Request(object_id="bar")]
+    parts.info.event_type, parts.response = 2, [Decompose.Response(
+        success=True, parts=[mesh_msg.from_arrays(h.vertices, h.faces) for h in halves])]
+    grasp = Grasp(contacts=[Point(x=0.02), Point(x=-0.02), Point(x=-0.02)], normals=[Vector3(x=-1.0)] * 3, quality=0.1)
+    double = PlanDoubleGrasp.Event()
+    double.info.event_type, double.response = 2, [PlanDoubleGrasp.Response(success=True, first=grasp, second=grasp)]
+    write_bag(tmp_path / "parts.mcap", [
+        ("/objmod/objects", "imap_interfaces/msg/Objects", Objects(objects=[bar]), 10**9),
+        ("/gp/decompose/_service_event", "imap_interfaces/srv/Decompose_Event", ask, 2 * 10**9),
+        ("/gp/decompose/_service_event", "imap_interfaces/srv/Decompose_Event", parts, 3 * 10**9),
+        ("/gp/plan_double_grasp/_service_event", "imap_interfaces/srv/PlanDoubleGrasp_Event", double, 4 * 10**9)])
+    assert main(["view", str(tmp_path / "parts.mcap")]) == 0
+    rrd = read_rrd(tmp_path / "parts.rrd")
+    _, at = timed(rrd["/world/decomposition", False], "Transform3D:translation")
+    assert np.allclose(at[-1], (1.0, 2.0, 0.9))                                # on the bar
+    for k, half in enumerate(halves):
+        _, v = timed(rrd[f"/world/decomposition/{k}", False], "Mesh3D:vertex_positions")
+        assert np.allclose(np.array(v[0]).reshape(-1, 3), half.vertices)
+    _, points = timed(rrd["/world/grasps/plan_double_grasp/contacts", False], "Points3D:positions")
+    assert len(points[-1]) == 6                                                 # two grasps, three contacts
 
 
 def test_a_missing_or_unreadable_bag_is_refused_with_exit_code_2(tmp_path, capsys):

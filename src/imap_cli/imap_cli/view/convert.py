@@ -4,6 +4,8 @@
     /qarm/state                       world/robot/<geometry>  collision geometry, FK at RATE Hz
     /gp/grasp                         world/grasp             the chosen grasp
     /gp/plan_grasp(_set) replies      world/grasps/<request>  candidates coloured by quality
+    /gp/plan_double_grasp replies     world/grasps/plan_double_grasp  the two hand-over grasps
+    /gp/decompose replies             world/decomposition/<k> the components, on the object
     /gp/path                          world/path/{tool,base}  the planned path as line strips
     /imap/state                       imap/state              the supervisor's states (text log)
 """
@@ -13,7 +15,7 @@ import numpy as np
 import rerun as rr
 
 from gp_node.node import DEFAULT_FRICTION
-from imap_robots import joint_state
+from imap_robots import joint_state, mesh_msg
 
 from .. import bagfile
 from . import grasps, robot
@@ -24,7 +26,9 @@ RATE = 20.0                   # Hz of bag time: robot configurations kept at mos
 REQUEST, REPLY = 1, 2         # service_msgs/ServiceEventInfo: REQUEST_RECEIVED, RESPONSE_SENT
 FLOOR = 0.01                  # m: the base's path just above the floor
 TOPICS = ("/objmod/objects", "/qarm/state", "/gp/grasp", "/gp/plan_grasp/_service_event",
-          "/gp/plan_grasp_set/_service_event", "/gp/path", "/imap/state")
+          "/gp/plan_grasp_set/_service_event", "/gp/plan_double_grasp/_service_event",
+          "/gp/decompose/_service_event", "/gp/path", "/imap/state")
+PARTS = np.array([[70, 160, 230], [240, 150, 60], [120, 200, 90], [200, 90, 200], [230, 210, 70], [90, 210, 210]])
 
 
 def stamps(times_ns) -> np.ndarray:
@@ -45,11 +49,14 @@ class Converter:
         self.robot, self.now = None, 0
         self.times, self.qs = [], []    # every /qarm/state: log time, full configuration
         self.mu = DEFAULT_FRICTION       # of the last grasp request
+        self.decomposing = ""            # the object of the last decompose request
         self.handlers = {
             "/objmod/objects": lambda m: self.objects.log(m, self.now), "/qarm/state": self.state,
             "/gp/grasp": lambda g: grasps.log(rec, "world/grasp", [g], self.mu),
             "/gp/plan_grasp/_service_event": lambda e: self.grasp_event(e, "world/grasps/plan_grasp"),
             "/gp/plan_grasp_set/_service_event": lambda e: self.grasp_event(e, "world/grasps/plan_grasp_set"),
+            "/gp/plan_double_grasp/_service_event": lambda e: self.grasp_event(e, "world/grasps/plan_double_grasp"),
+            "/gp/decompose/_service_event": self.decomposition,
             "/gp/path": self.path, "/imap/state": self.supervisor,
         }
 
@@ -74,13 +81,30 @@ class Converter:
 
     def grasp_event(self, event, root: str) -> None:
         """A grasp request sets the friction of the cones; its reply shows its grasps (a failed
-        one clears them): plan_grasp's best, or plan_grasp_set's ranked set."""
+        one clears them): plan_grasp's best, plan_grasp_set's ranked set, plan_double_grasp's two."""
         if event.info.event_type == REQUEST and event.request:
             self.mu = event.request[0].friction or DEFAULT_FRICTION
         elif event.info.event_type == REPLY and event.response:
             reply = event.response[0]
-            chosen = (list(reply.grasps) if hasattr(reply, "grasps") else [reply.grasp]) if reply.success else []
+            chosen = []
+            if reply.success:
+                chosen = (list(reply.grasps) if hasattr(reply, "grasps") else
+                          [reply.first, reply.second] if hasattr(reply, "first") else [reply.grasp])
             grasps.log(self.rec, root, chosen, self.mu)
+
+    def decomposition(self, event) -> None:
+        """A /gp/decompose reply: its components, each its own colour, where the object is (an
+        ObjMod object) or at the origin (an inline mesh)."""
+        if event.info.event_type == REQUEST and event.request:
+            self.decomposing = event.request[0].object_id
+        elif event.info.event_type == REPLY and event.response and event.response[0].success:
+            self.rec.log("world/decomposition", rr.Clear(recursive=True))
+            pose = self.objects.poses.get(self.decomposing, np.eye(4))
+            self.rec.log("world/decomposition", rr.Transform3D(translation=pose[:3, 3], mat3x3=pose[:3, :3]))
+            for k, part in enumerate(event.response[0].parts):
+                v, f = mesh_msg.to_arrays(part)
+                self.rec.log(f"world/decomposition/{k}", rr.Mesh3D(vertex_positions=v, triangle_indices=f,
+                                                                    albedo_factor=(*PARTS[k % len(PARTS)], 200)))
 
     def path(self, msg) -> None:
         """An untimed path: the tool's and the base's line strips (FK of each configuration)."""

@@ -19,6 +19,7 @@ class Objects:
         self.rec, self.root = rec, root
         self.shown: dict[str, tuple] = {}   # id -> (source, vertices, triangles) of its logged mesh
         self.held: list[tuple[int, dict]] = []   # (log time, {id: pose in the tool frame}) per message
+        self.poses: dict[str, np.ndarray] = {}   # id -> its latest pose
 
     def log(self, msg, t: int) -> None:
         """One imap_interfaces/Objects message, at the recording's current time `t` (ns)."""
@@ -31,7 +32,7 @@ class Objects:
                                              vertex_normals=mesh.vertex_normals,
                                              albedo_factor=FIXED if o.fixed else MOVABLE))
                 self.shown[o.id] = key
-            m = mesh_msg.pose_matrix(o.pose)
+            m = self.poses[o.id] = mesh_msg.pose_matrix(o.pose)
             self.rec.log(path, rr.Transform3D(translation=m[:3, 3], mat3x3=m[:3, :3]))
         for gone in self.shown.keys() - {o.id for o in msg.objects}:
             self.rec.log(f"{self.root}/{gone}", rr.Clear(recursive=True))
