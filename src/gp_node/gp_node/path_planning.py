@@ -117,7 +117,8 @@ class Checker:
         """Every configuration of (K, nq) `configs` is free (stops at the first collision)."""
         configs = np.asarray(configs, float)
         self.checks += len(configs)
-        return not self._check(self.threads if len(configs) > 16 else 1, self.pool, np.asfortranarray(configs.T), True, True).any()
+        threads = self.threads if len(configs) > 16 else 1
+        return not self._check(threads, self.pool, np.asfortranarray(configs.T), True, True).any()
 
     def free(self, q) -> bool:
         return self.all_free(np.asarray(q, float)[None])
