@@ -4,11 +4,12 @@ import signal
 import subprocess
 import time
 
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from sensor_msgs.msg import JointState
+import numpy as np
+from mcap.reader import make_reader
 
 from imap_cli.baginfo import summary
 from imap_interfaces.msg import ImapState
+from test_recording import Recorder
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BAG = os.path.join(ROOT, "bags", "pick_and_place.mcap")
@@ -19,33 +20,45 @@ def play(*args):
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
 
 
-def test_play_publishes_every_message_at_the_recorded_pace_and_latches_posters(client):
-    recorded = {t: n for t, _, n, _ in summary(BAG)["topics"]}
-    duration, rate = summary(BAG)["duration"], 8.0
-    states, arrivals = [], []
-    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
-    with client.lock:
-        sub = client.node.create_subscription(
-            JointState, "/qarm/state", lambda m: (states.append(m), arrivals.append(time.monotonic())), qos)
-    proc = play("--rate", str(rate), "--topics", "/qarm/state", "/imap/state", "--hold", "--delay", "1.0")
+def payloads(path, topic):
+    """(log times, CDR payloads) of a topic of a bag."""
+    with open(path, "rb") as f:
+        rows = [(m.log_time, m.data) for _, _, m in make_reader(f).iter_messages(topics=[topic], log_time_order=True)]
+    return np.array([t for t, _ in rows]), [d for _, d in rows]
+
+
+def test_a_played_run_recorded_again_is_the_same_run_at_the_recorded_pace(tmp_path):
+    """Round trip: `imap bag play` at 4x, `imap record` of what it publishes: the same messages,
+    byte for byte and in order, over a quarter of the recorded time (keep-last QoS may drop a few
+    states of a burst, as with `ros2 bag play`: at least 95%, none altered or reordered)."""
+    topics, rate = ("/qarm/state", "/imap/state", "/objmod/objects"), 4.0
+    again = str(tmp_path / "again.mcap")
+    rec = Recorder(again)
     try:
-        deadline = time.monotonic() + 30
-        while (not states or time.monotonic() - arrivals[-1] < 1.0) and time.monotonic() < deadline:
-            time.sleep(0.05)                                  # until the states stop coming
-        # every one is published (the count below); a loaded subscriber may miss some at 670 Hz
-        assert len(states) > 0.5 * recorded["/qarm/state"], (len(states), recorded["/qarm/state"])
-        stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in states]
-        assert stamps == sorted(stamps)                       # in the recorded order
-        # the robot moved in that run, and the pace is the recorded one divided by the rate
-        assert len({tuple(m.position) for m in states}) > 100
-        span = arrivals[-1] - arrivals[0]
-        assert 0.7 * duration / rate < span < 2.0 * duration / rate + 1.0, (span, duration / rate)
-        # a late subscriber gets the supervisor's last state: the task done
-        last = client.latest(ImapState, "/imap/state", where=lambda m: True)
-        assert last.state == "done", last
+        proc = play("--rate", str(rate), "--topics", *topics, "--delay", "3.0")   # the recorder subscribes first
+        out = proc.communicate(timeout=60)[0]
+        assert proc.returncode == 0, out
+        time.sleep(0.5)
     finally:
-        with client.lock:
-            client.node.destroy_subscription(sub)
+        assert rec.stop() == 0, "".join(rec.lines)
+    for topic in topics:
+        t0, first = payloads(BAG, topic)
+        t1, second = payloads(again, topic)
+        assert len(second) >= 0.95 * len(first), (topic, len(first), len(second))
+        rest = iter(first)
+        assert all(any(d == o for o in rest) for d in second), topic       # a subsequence of the run
+        if len(t0) > 100:                                   # /qarm/state: the pace, divided by the rate
+            span0, span1 = (t0[-1] - t0[0]) * 1e-9, (t1[-1] - t1[0]) * 1e-9
+            assert 0.9 * span0 / rate < span1 < 1.3 * span0 / rate + 0.3, (span0, span1)
+
+
+def test_held_posters_are_latched_for_a_late_subscriber(client):
+    proc = play("--rate", "50", "--topics", "/imap/state", "--hold", "--delay", "0.2")
+    try:
+        time.sleep(1.5)                                     # played by now: 15 states in 0.3 s
+        last = client.latest(ImapState, "/imap/state", where=lambda m: True)
+        assert last.state == "done", last                   # the task's last state, latched
+    finally:
         proc.send_signal(signal.SIGINT)
         try:
             out = proc.communicate(timeout=10)[0]
@@ -53,7 +66,8 @@ def test_play_publishes_every_message_at_the_recorded_pace_and_latches_posters(c
             if proc.poll() is None:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
-    assert proc.returncode == 0 and f"{recorded['/qarm/state'] + recorded['/imap/state']} messages played" in out, out
+    recorded = {t: n for t, _, n, _ in summary(BAG)["topics"]}
+    assert proc.returncode == 0 and f"{recorded['/imap/state']} messages played" in out, out
 
 
 def test_play_refuses_what_it_cannot_play(tmp_path):
