@@ -64,8 +64,7 @@ def plan_double(robot_a, robot_b, obj, pose, obstacles=(), *, levels: int = LEVE
         found = []
         for robot, part in ((robot_a, part_a), (robot_b, part_b)):
             grasps, c = plan(robot, obj, pose, obstacles, free_hand=True, collect=CANDIDATES, part=obj.part(part), **kw)
-            for name in ("generated", "within_stroke", "force_closure", "collision_free", "reachable"):
-                setattr(counts, name, getattr(counts, name) + getattr(c, name))
+            counts.add(c)
             found.append(grasps)
         pairs = sorted(itertools.product(*found), key=lambda p: -min(p[0].quality, p[1].quality))
         best = next((p for p in pairs if hands.apart(*p)), None)

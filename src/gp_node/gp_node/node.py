@@ -57,14 +57,22 @@ def init(m):
     return SimpleNamespace(models={}, notes={}, planners=world.Planners())
 
 
-def check(c):
-    r = c.req
-    if r.end_effector not in ("", *P.END_EFFECTORS):
-        raise BadInput(f"unknown end effector {r.end_effector!r} (one of {', '.join(P.END_EFFECTORS)})")
-    if r.friction < 0 or r.time_budget < 0:
-        raise BadInput("friction and time_budget must be >= 0")
+def _known_end_effector(name: str) -> None:
+    if name not in ("", *P.END_EFFECTORS):
+        raise BadInput(f"unknown end effector {name!r} (one of {', '.join(P.END_EFFECTORS)})")
+
+
+def _object_given(r) -> None:
     if not r.object_id and not r.mesh.triangles:
         raise BadInput("no object: give object_id or a mesh")
+
+
+def check(c):
+    r = c.req
+    _known_end_effector(r.end_effector)
+    if r.friction < 0 or r.time_budget < 0:
+        raise BadInput("friction and time_budget must be >= 0")
+    _object_given(r)
     if r.decomposition not in ("", *METHODS):
         raise BadInput(f"unknown decomposition {r.decomposition!r} (one of {', '.join(METHODS)}, or none)")
 
@@ -265,8 +273,7 @@ def path_msg(robot, path) -> JointTrajectory:
 
 def check_path(c):
     r = c.req
-    if r.end_effector not in ("", *P.END_EFFECTORS):
-        raise BadInput(f"unknown end effector {r.end_effector!r} (one of {', '.join(P.END_EFFECTORS)})")
+    _known_end_effector(r.end_effector)
     if r.planner not in ("", *path_planning.PLANNERS):
         raise GenomError("gp::unknown_planner", f"{r.planner!r} (one of {', '.join(path_planning.PLANNERS)})")
     if min(r.time_budget, r.depart, r.approach, r.lift) < 0:
@@ -341,8 +348,7 @@ def _object(a, object_id, inline_mesh=None):
 
 def stable_placements(a):
     r = a.req
-    if not r.object_id and not r.mesh.triangles:
-        raise BadInput("no object: give object_id or a mesh")
+    _object_given(r)
     objs, model = _object(a, r.object_id, r.mesh)
     support = objs.get(r.support_id)
     if support is None:
@@ -414,8 +420,7 @@ def check_compatibility(a):
 
 def check_decompose(c):
     r = c.req
-    if not r.object_id and not r.mesh.triangles:
-        raise BadInput("no object: give object_id or a mesh")
+    _object_given(r)
     if r.method not in ("", *METHODS):
         raise BadInput(f"unknown method {r.method!r} (one of {', '.join(METHODS)})")
     if not -1 <= r.axis <= 2 or r.threshold < 0:
@@ -443,13 +448,11 @@ def decompose(a):
 
 def check_double(c):
     r = c.req
-    for ee in (r.end_effector, r.second_end_effector):
-        if ee not in ("", *P.END_EFFECTORS):
-            raise BadInput(f"unknown end effector {ee!r} (one of {', '.join(P.END_EFFECTORS)})")
+    _known_end_effector(r.end_effector)
+    _known_end_effector(r.second_end_effector)
     if r.friction < 0:
         raise BadInput("friction must be >= 0")
-    if not r.object_id and not r.mesh.triangles:
-        raise BadInput("no object: give object_id or a mesh")
+    _object_given(r)
 
 
 def plan_double_grasp(a):

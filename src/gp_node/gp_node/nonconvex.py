@@ -14,7 +14,7 @@ from __future__ import annotations
 import time
 
 from . import decomposition
-from .planner import Counts, plan
+from .planner import plan
 
 METHODS = ("inertial_axes", "approximate_convex")
 LEVELS = {"inertial_axes": 3, "approximate_convex": 1}
@@ -28,13 +28,6 @@ def components(mesh, method: str, threshold: float = 0.05) -> list:
     else:
         parts = decomposition.approximate_convex(mesh, threshold)
     return sorted(parts, key=lambda p: -p.volume)
-
-
-def add(total: Counts, counts: Counts) -> None:
-    for name in ("generated", "within_stroke", "force_closure", "collision_free", "reachable"):
-        setattr(total, name, getattr(total, name) + getattr(counts, name))
-    for name, s in counts.seconds.items():
-        total.seconds[name] = total.seconds.get(name, 0.0) + s
 
 
 def plan_by_parts(robot, obj, pose, obstacles=(), *, method: str = "", threshold: float = 0.05,
@@ -57,7 +50,7 @@ def plan_by_parts(robot, obj, pose, obstacles=(), *, method: str = "", threshold
                 g, c = plan(robot, obj, pose, obstacles, collect=collect - len(found), time_budget=left,
                             part=obj.part(part), **kw)
                 tried += 1
-                add(counts, c)
+                counts.add(c)
                 found += g
                 if not g:
                     undecided.append(part)

@@ -60,6 +60,13 @@ class Counts:
                 f"{self.force_closure} force-closure, {self.collision_free} collision-free, "
                 f"{self.reachable} reachable")
 
+    def add(self, other: "Counts") -> None:
+        """Add another search's counts and seconds to these (the components of Alg. 15, 16)."""
+        for name in ("generated", "within_stroke", "force_closure", "collision_free", "reachable"):
+            setattr(self, name, getattr(self, name) + getattr(other, name))
+        for name, s in other.seconds.items():
+            self.seconds[name] = self.seconds.get(name, 0.0) + s
+
 
 @dataclass
 class ObjectModel:
@@ -73,17 +80,19 @@ class ObjectModel:
 
     @classmethod
     def build(cls, mesh):
-        inert = inertia(mesh)
-        local = (mesh.vertices - inert.center) @ inert.axes
-        extents = local.max(0) - local.min(0)
-        return cls(mesh, inert, extents, Caster(mesh), collision.mesh_bvh(mesh.vertices, mesh.faces))
+        return cls(mesh, *_axes_and_extents(mesh), Caster(mesh), collision.mesh_bvh(mesh.vertices, mesh.faces))
 
     def part(self, mesh) -> "ObjectModel":
         """A component of this object (thesis Alg. 15) as the source of grasp frames: its own
         inertial axes, extents and vertices, but this object's surface for the contacts."""
-        inert = inertia(mesh)
-        local = (mesh.vertices - inert.center) @ inert.axes
-        return ObjectModel(mesh, inert, local.max(0) - local.min(0), self.caster, self.bvh)
+        return ObjectModel(mesh, *_axes_and_extents(mesh), self.caster, self.bvh)
+
+
+def _axes_and_extents(mesh) -> tuple[Inertia, np.ndarray]:
+    """The mesh's inertial properties and its sizes along its principal axes."""
+    inert = inertia(mesh)
+    local = (mesh.vertices - inert.center) @ inert.axes
+    return inert, local.max(0) - local.min(0)
 
 
 FIELDS = ("frames", "points", "normals", "faces", "fingers", "valid")

@@ -127,4 +127,6 @@ def _installed(schema) -> bool:
 
 
 def _fields(definition: str) -> list[str]:
-    return [" ".join(line.split("#")[0].split()) for line in definition.splitlines() if line.split("#")[0].strip()]
+    """The definition's lines without comments and blank lines, spaces normalised."""
+    lines = (" ".join(line.split("#")[0].split()) for line in definition.splitlines())
+    return [line for line in lines if line]
