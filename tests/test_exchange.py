@@ -140,6 +140,10 @@ def test_no_exchange_when_the_robots_cannot_meet_gives_the_counts(bar):
         exchange_configurations(mesh, receiver, Side(Human(), np.eye(4)), radius=-1.0)
     with pytest.raises(ValueError):
         exchange_configurations(mesh, Side(Human(), np.eye(4)), receiver)
+    with pytest.raises(ValueError):
+        Side(giver.agent, np.eye(4), (0.0, 0.0, 0.0), np.zeros(5))                 # the gripper has 2
+    with pytest.raises(ValueError):
+        Side(giver.agent, np.full((4, 4), np.nan), (0.0, 0.0, 0.0))
 
 
 def test_the_roadmap_answers_the_next_request_in_the_scene(bar):

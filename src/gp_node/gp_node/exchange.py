@@ -40,6 +40,7 @@ ARM_REACH = pa10_ik.A2 + pa10_ik.D4          # shoulder -> wrist centre, stretch
 Z_RANGE = (0.45, 1.6)                        # object heights an exchange may take place at (m)
 W_REF = pa10_ik.A2 * pa10_ik.D4 * ARM_REACH  # |det J| scale of the PA10 (its best is about this)
 MANIPULABILITY_WEIGHT = 2.0                  # s of base travel a unit of min(w) / W_REF is worth
+WRIST_FOLD = 1.75     # rad: |q5| range of the sampler; folded further the hand meets link 4 (1.78-2.02)
 BATCH = 256                                  # samples of q_P per round
 ROUNDS = 4                                   # rounds before giving up
 
@@ -61,8 +62,11 @@ class Side:
         else:
             self.base = np.asarray(self.base, float)
             self.fingers = self.agent.open_fingers() if self.fingers is None else np.asarray(self.fingers, float)
-        if self.grasp.shape != (4, 4) or self.base.shape != (3,) or not np.isfinite(self.grasp).all():
-            raise ValueError("a side needs a 4x4 grasp and an (x, y, theta) base")
+        if self.grasp.shape != (4, 4) or self.base.shape != (3,) or not np.isfinite(self.grasp).all() \
+                or not np.isfinite(self.base).all():
+            raise ValueError("a side needs a finite 4x4 grasp and an (x, y, theta) base")
+        if not self.human and self.fingers.shape != (len(self.agent.finger_idx),):
+            raise ValueError(f"{self.agent.end_effector} has {len(self.agent.finger_idx)} finger joints")
 
     @property
     def human(self) -> bool:
@@ -84,7 +88,7 @@ class ExchangeConfiguration:
 class ExchangeCounts:
     sampled: int = 0
     outside_workspaces: int = 0      # the chains' workspace spheres do not meet (rectangle, I_z)
-    giver_unreachable: int = 0       # no IK solution within the joint limits
+    giver_unreachable: int = 0       # no IK solution within the joint limits, wrist unfolded
     receiver_unreachable: int = 0
     giver_collides: int = 0          # with the world, itself or the object (the human's body)
     receiver_collides: int = 0
@@ -164,15 +168,20 @@ def sample_object_poses(sides, bases, rng):
 
 
 def close_chain(side: Side, bases: np.ndarray, tools: np.ndarray):
-    """SINGLE_LOOP_RLG: (n, nq) whole configurations (NaN arms) and the (n,) mask of closed ones."""
+    """SINGLE_LOOP_RLG: (n, nq) whole configurations (NaN arms) and the (n,) mask of closed ones.
+    Of the PA10's (up to 8) solutions, the nearest the folded arm whose wrist is not folded back
+    (|q5| <= WRIST_FOLD: a self-collision the sampler avoids before any coal query)."""
     if side.human:
         return None, side.agent.reachable(tools)
     robot = side.agent
     seed = robot.neutral()[robot.arm_idx]
-    arms = pa10_ik.solve(arm_frames(robot, bases) @ tools @ np.linalg.inv(robot.flange_to_tool), seed)
+    sols = pa10_ik.solutions(arm_frames(robot, bases) @ tools @ np.linalg.inv(robot.flange_to_tool), seed)
+    dist = np.abs(sols - seed).sum(2) + np.where(np.abs(sols[:, :, 4]) > WRIST_FOLD, np.inf, 0.0)
+    best = np.nan_to_num(dist, nan=np.inf).argmin(1)                     # none: a NaN or folded row
+    arms = sols[np.arange(len(sols)), best]
     q = np.repeat(robot.neutral()[None], len(bases), 0)
     q[:, robot.base_idx], q[:, robot.arm_idx], q[:, robot.finger_idx] = bases, arms, side.fingers
-    return q, ~np.isnan(arms).any(1) & robot.within_limits(np.nan_to_num(q))
+    return q, ~np.isnan(arms).any(1) & robot.within_limits(np.nan_to_num(q)) & (np.abs(arms[:, 4]) <= WRIST_FOLD)
 
 
 def manipulability(arms: np.ndarray) -> np.ndarray:
@@ -225,11 +234,14 @@ def overlap(a, b) -> bool:
 class Checker:
     """The coal checks of one scene: each robot with the object attached at its grasp (Scene: the
     world, itself, the object but its own hand; the human's body is an obstacle of the giver), then
-    the giver against the receiver robot, or the human's hand and arm."""
+    the giver against the receiver robot, or the human's hand and arm. The object counts as its
+    convex hull."""
 
     def __init__(self, mesh, giver: Side, receiver: Side, obstacles=()):
+        hull = mesh.convex_hull      # the held object's volume (conservative; fast against links)
+
         def held(side):
-            return ("object", mesh.vertices, mesh.faces, np.linalg.inv(side.grasp))
+            return ("object", hull.vertices, hull.faces, np.linalg.inv(side.grasp))
         extra = receiver.agent.obstacles() if receiver.human else []
         self.scenes = [Scene(giver.agent, list(obstacles) + extra, attached=held(giver)),
                        None if receiver.human else Scene(receiver.agent, list(obstacles), attached=held(receiver))]
