@@ -41,8 +41,8 @@ Z_RANGE = (0.45, 1.6)                        # object heights an exchange may ta
 W_REF = pa10_ik.A2 * pa10_ik.D4 * ARM_REACH  # |det J| scale of the PA10 (its best is about this)
 MANIPULABILITY_WEIGHT = 2.0                  # s of base travel a unit of min(w) / W_REF is worth
 WRIST_FOLD = 1.75     # rad: |q5| range of the sampler; folded further the hand meets link 4 (1.78-2.02)
-BATCH = 256                                  # samples of q_P per round
-ROUNDS = 4                                   # rounds before giving up
+BATCH = 1024                                 # samples of q_P per round
+ROUNDS = 2                                   # rounds before giving up
 
 
 @dataclass
@@ -328,11 +328,13 @@ def _round(sides, checker, radius, rng, n, counts, wanted):
     counts.sampled += n
     counts.outside_workspaces += int((~ok).sum())
     poses, bases = poses[ok], [b[ok] for b in bases]
-    tools = [poses @ s.grasp for s in sides]
-    (q_g, ok_g), (q_r, ok_r) = close_chain(giver, bases[0], tools[0]), close_chain(receiver, bases[1], tools[1])
+    q_g, ok_g = close_chain(giver, bases[0], poses @ giver.grasp)
     counts.giver_unreachable += int((~ok_g).sum())
-    counts.receiver_unreachable += int((ok_g & ~ok_r).sum())
-    idx = np.flatnonzero(ok_g & ok_r)
+    poses, bases, q_g = poses[ok_g], [b[ok_g] for b in bases], q_g[ok_g]
+    tools = [poses @ s.grasp for s in sides]
+    q_r, ok_r = close_chain(receiver, bases[1], tools[1])
+    counts.receiver_unreachable += int((~ok_r).sum())
+    idx = np.flatnonzero(ok_r)
     w = np.full((len(idx), 2), np.nan)
     w[:, 0] = manipulability(q_g[idx][:, giver.agent.arm_idx])
     if not receiver.human:
