@@ -10,7 +10,8 @@ over a batch of samples:
    rotated grasp -> wrist offset (so the wrist, not just the object, is within reach); x_P, y_P in
    the rectangle of the spheres' projections, z_P in the interval I_z of the vertical line through
    (x_P, y_P) with every sphere;
-3. SINGLE_LOOP_RLG: the PA10's analytic IK of both chains (batched), joint limits;
+3. SINGLE_LOOP_RLG: the PA10's analytic IK of the giver's chain, then of the receiver's where the
+   giver's closed (batched), joint limits, the wrist not folded onto the forearm;
 4. ranked by base travel (turn-drive-turn time) less the arms' manipulability (Yoshikawa), then
    checked in that order with coal: each robot with the object attached at its grasp against the
    world, itself and the object (but its own hand), then the two robots (the human's body, hand and
@@ -331,15 +332,15 @@ def _round(sides, checker, radius, rng, n, counts, wanted):
     q_g, ok_g = close_chain(giver, bases[0], poses @ giver.grasp)
     counts.giver_unreachable += int((~ok_g).sum())
     poses, bases, q_g = poses[ok_g], [b[ok_g] for b in bases], q_g[ok_g]
-    tools = [poses @ s.grasp for s in sides]
-    q_r, ok_r = close_chain(receiver, bases[1], tools[1])
+    hands = poses @ receiver.grasp
+    q_r, ok_r = close_chain(receiver, bases[1], hands)
     counts.receiver_unreachable += int((~ok_r).sum())
     idx = np.flatnonzero(ok_r)
     w = np.full((len(idx), 2), np.nan)
     w[:, 0] = manipulability(q_g[idx][:, giver.agent.arm_idx])
     if not receiver.human:
         w[:, 1] = manipulability(q_r[idx][:, receiver.agent.arm_idx])
-    configs = [ExchangeConfiguration(poses[k], q_g[k], None if q_r is None else q_r[k], tools[1][k], None, w[j])
+    configs = [ExchangeConfiguration(poses[k], q_g[k], None if q_r is None else q_r[k], hands[k], None, w[j])
                for j, k in enumerate(idx)]
     _score(configs, giver, receiver)
     valid = []
