@@ -1,15 +1,6 @@
 """fingm: closes the fingers until contact, opens them (thesis 3.6, 5.2.3), as a GenoM module.
 
-    component fingm
-      port in  sensor_msgs::JointState qarm/state;
-      port in  imap_interfaces::Objects objmod/objects;
-      port out imap_interfaces::FingmState state;
-      task fingers { period: 10 ms };
-      activity close(in intensity, in object_id | mesh + pose) {
-        codels start (find the contacts), move (qarm/move_fingers), wait;
-        interrupts close, open; throws unknown_object, no_robot_state, no_contact,
-        execution_failed };
-      activity open { interrupts close, open };
+`imap list --gen fingm` prints its declaration (the GenoM .gen text, rendered from `component`).
 
 The contacts come from coal distances between the finger links and the object model (the
 simulated counterpart of Jido's tactile fingertips); qarm's robot then moves its fingers there.

@@ -1,9 +1,15 @@
-"""genom: a GenoM-like module kit on rclpy (declaration in `declaration`, runtime in `module`)."""
-from .declaration import (ETHER, Activity, BadInput, Client, Component, Control, GenomError, Input,
-                          Pause, Poster, Task)
+"""genom: a GenoM-like module kit on rclpy.
 
-__all__ = ["ETHER", "Activity", "BadInput", "Client", "Component", "Control", "GenomError", "Input", "Pause",
-           "Poster", "Task", "main"]
+The declaration (`declaration`: Component, Activity, Control, ...) is rendered as `.gen` text by
+`render_gen` (`gen`); the runtime is `module` (control task, watchdog), `task` (execution tasks),
+`context` (what codels see, the wait_reply / wait_poster helpers) and `calls` (client deadlines).
+"""
+from .declaration import (ETHER, STOP_TIMEOUT, Activity, BadInput, Client, Component, Control, GenomError,
+                          Input, Pause, Poster, Task, declares, qualified)
+from .gen import render_gen
+
+__all__ = ["ETHER", "STOP_TIMEOUT", "Activity", "BadInput", "Client", "Component", "Control", "GenomError",
+           "Input", "Pause", "Poster", "Task", "declares", "main", "qualified", "render_gen"]
 
 
 def main(component: Component, args=None) -> None:

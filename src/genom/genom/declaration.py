@@ -13,6 +13,18 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
 ETHER = "ether"  # GenoM's terminal state: the activity is over
+STOP_TIMEOUT = 10.0  # s an interrupted activity may take to end before the kit fails it
+
+
+def qualified(module: str, name: str) -> str:
+    """An exception's full name: bare names belong to `module` ("no_path" -> "gp::no_path")."""
+    return name if "::" in name else f"{module}::{name}"
+
+
+def declares(module: str, service, name: str) -> bool:
+    """May `service` of `module` end with exception `name`? The kit's `genom::*` always may."""
+    full = qualified(module, name)
+    return full.startswith("genom::") or full in {qualified(module, t) for t in service.throws}
 
 
 @dataclass(frozen=True)
@@ -85,7 +97,10 @@ class Task:
 
 @dataclass(frozen=True)
 class Control:
-    """A control request: `codel(c)` fills `c.rep` at once; never blocked by activities."""
+    """A control request: `codel(c)` fills `c.rep` at once; never blocked by activities.
+
+    It may end only with an exception it `throws` (or a kit `genom::*` one): any other becomes
+    `genom::internal_error` naming it."""
 
     name: str
     type: type
@@ -101,7 +116,10 @@ class Activity:
 
     `interrupts` names the requests whose running activities are stopped before this one starts
     (they reply `genom::interrupted`); a request that does not interrupt itself is refused with
-    `genom::busy` while an instance of it runs. An optional `stop` codel runs on interruption.
+    `genom::busy` while an instance of it runs. An optional `stop` codel runs on interruption;
+    an interrupted activity that has not ended `stop_timeout` s later is failed by the kit with
+    `genom::internal_error` ("did not stop"). Like a control request, it may end only with an
+    exception it `throws` or a kit `genom::*` one.
     """
 
     name: str
@@ -113,6 +131,7 @@ class Activity:
     validate: Callable | None = None
     allow_nan: bool = False
     start: str = "start"
+    stop_timeout: float = STOP_TIMEOUT
 
 
 @dataclass(frozen=True)

@@ -3,12 +3,19 @@
 - the control task is the rclpy executor: it answers control requests and validates every
   request at once; an execution request's service handler is a coroutine that awaits the end of
   its activity, so the executor keeps serving meanwhile;
-- each execution task is a thread that runs its activities' codels every period;
+- each execution task is a thread that runs its activities' codels every period (`task.py`); no
+  codel of an activity ever runs on the executor, so control requests, `abort_activity` and
+  `genom_state` answer while an activity computes;
+- a request ends only with an exception its service `throws` (or a kit `genom::*` one): any
+  other becomes `genom::internal_error` naming it; every outcome is logged on one line;
+- a watchdog on the executor fails interrupted activities that do not end within their
+  `stop_timeout` and requests to other modules past their deadline (`calls.py`);
 - posters are latched publishers; `genom_state` lists activities and task statistics;
 - built-ins `abort_activity` and `kill`.
 """
 from __future__ import annotations
 
+import sys
 import threading
 import time
 import traceback
@@ -21,13 +28,16 @@ from rclpy.parameter import Parameter
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy,
                        qos_profile_services_default)
 from rclpy.service_introspection import ServiceIntrospectionState
-from rclpy.task import Future
 
-from imap_interfaces.msg import ActivityInfo, GenomState, TaskInfo
+from imap_interfaces.msg import ActivityInfo, GenomState
 from imap_interfaces.srv import AbortActivity, Kill
 
-from .declaration import ETHER, Activity, BadInput, Component, Control, GenomError, Pause
+from .calls import DISCOVERY_WAIT, Calls  # noqa: F401  (DISCOVERY_WAIT: kept importable here)
+from .context import Context, RunningActivity
+from .declaration import STOP_TIMEOUT  # noqa: F401  (kept importable from here)
+from .declaration import ETHER, Activity, BadInput, Component, Control, GenomError, Pause, declares, qualified
 from .msgconv import non_finite_fields
+from .task import TaskThread
 
 POSTER_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE,
@@ -36,57 +46,8 @@ POSTER_QOS = QoSProfile(
     depth=1,
 )
 MAX_TRANSITIONS = 1000  # codel transitions in one cycle before the kit forces a pause
-STOP_TIMEOUT = 10.0  # s a built-in waits for interrupted activities to end
-DISCOVERY_WAIT = 5.0  # s a request to another module waits for its server to be discovered
-
-
-class Context:
-    """What a codel sees: the module's internal data, its posters and inputs, and the request."""
-
-    def __init__(self, module: "Module", req=None, rep=None):
-        self.module = module
-        self.ids = module.ids
-        self.req = req
-        self.rep = rep
-
-    def write(self, poster: str, msg) -> None:
-        self.module.write(poster, msg)
-
-    def read(self, name: str):
-        return self.module.read(name)
-
-    def call(self, client: str, request):
-        """Send a request to another module; returns a future (poll `done()` from a codel)."""
-        return self.module.call(client, request)
-
-    @property
-    def params(self):
-        return self.module.params
-
-    def now(self) -> float:
-        return time.monotonic()
-
-
-class RunningActivity(Context):
-    """One instance of an execution request (GenoM activity)."""
-
-    def __init__(self, module, service: Activity, aid: int, req, rep, waits_for):
-        super().__init__(module, req, rep)
-        self.service = service
-        self.id = aid
-        self.state = service.start
-        self.status = "waiting" if waits_for else "running"
-        self.waits_for = waits_for  # activities it interrupted, which must end before it starts
-        self.local = SimpleNamespace()
-        self.started = module.node.get_clock().now().to_msg()
-        self.stop_requested = False
-        self.stopping = False
-        self.done = Future()
-        self.ended = threading.Event()
-
-    @property
-    def request(self) -> str:
-        return self.service.name
+WATCHDOG_PERIOD = 0.05  # s between the control task's checks of stopping activities and calls
+SWITCH_INTERVAL = 0.001  # s: a codel computing in Python hands the GIL to the executor this often
 
 
 class Module:
@@ -102,7 +63,13 @@ class Module:
             key: self.node.declare_parameter(key, value).value
             for key, value in component.parameters.items()})
         self._lock = threading.RLock()
+        self.data_lock = threading.RLock()  # guards `ids` shared by control codels and tasks
+        self._calls = Calls()
         self._next_id = 1
+        self._next_request = 1
+        # the executor is one thread among the tasks': a codel computing in pure Python must not
+        # hold the GIL for the default 5 ms at each of the executor's many hand-overs
+        sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
         self._activities: dict[int, RunningActivity] = {}
         self._inputs: dict[str, object] = {}
         self._dirty = True
@@ -135,6 +102,7 @@ class Module:
         self._introspect(self.node.create_service(Kill, "~/kill", self._kill, callback_group=group))
         self._last_state = 0.0
         self.node.create_timer(0.1, self._publish_state_if_due, callback_group=group)
+        self.node.create_timer(WATCHDOG_PERIOD, self._watchdog, callback_group=group)
         for task in self._tasks.values():
             task.start()
         self.publish_state()
@@ -152,11 +120,9 @@ class Module:
         """Last value received on input port `name` (None before the first)."""
         return self._inputs.get(name)
 
-    def call(self, client: str, request):
-        cli = self._clients[client]
-        if not cli.service_is_ready() and not cli.wait_for_service(timeout_sec=DISCOVERY_WAIT):
-            raise GenomError("genom::no_server", f"{cli.srv_name} does not answer after {DISCOVERY_WAIT:g} s")
-        return cli.call_async(request)
+    def call(self, client: str, request, timeout: float | None = None):
+        """A future of the reply; fails with genom::timeout / genom::no_server (see `calls.py`)."""
+        return self._calls.send(self._clients[client], request, timeout)
 
     def _input_cb(self, name):
         def cb(msg):
@@ -175,34 +141,57 @@ class Module:
 
     def _fail(self, rep, name: str, detail: str):
         rep.success = False
-        rep.exception = name if "::" in name else f"{self.component.name}::{name}"
+        rep.exception = qualified(self.component.name, name)
         rep.detail = detail
         return rep
 
+    def _failure(self, service, error: Exception) -> tuple[str, str]:
+        """(exception, detail) a request of `service` ends with after `error`: a GenomError it
+        declares, else genom::internal_error naming what was raised (and logged)."""
+        if isinstance(error, GenomError):
+            if declares(self.component.name, service, error.name):
+                return error.name, error.detail
+            name = qualified(self.component.name, error.name)
+            self.node.get_logger().error(f"{service.name}: undeclared exception {name} "
+                                         f"(not in its throws): {error.detail}")
+            return "genom::internal_error", f"undeclared exception {name}: {error.detail}"
+        self.node.get_logger().error(f"{service.name}: " + "".join(
+            traceback.format_exception(type(error), error, error.__traceback__)))
+        return "genom::internal_error", f"{type(error).__name__}: {error}"
+
+    def log_outcome(self, request: str, number: int, rep, t0: float) -> None:
+        """One line per request outcome, as ros2/demos nodes log: name, id, result, seconds."""
+        outcome = "success" if rep.success else f"{rep.exception}: {rep.detail}"
+        self.node.get_logger().info(f"{request} #{number}: {outcome} ({time.monotonic() - t0:.3f} s)")
+
+    def _request_number(self) -> int:
+        with self._lock:
+            n, self._next_request = self._next_request, self._next_request + 1
+        return n
+
     def _control_handler(self, service: Control):
         def handler(req, rep):
+            t0, number = time.monotonic(), self._request_number()
             try:
                 self._check(service, req)
                 rep.success = True
                 service.codel(Context(self, req, rep))
-            except GenomError as e:
-                return self._fail(rep, e.name, e.detail)
             except Exception as e:  # a bug in a codel must not kill the module
-                self.node.get_logger().error(traceback.format_exc())
-                return self._fail(rep, "genom::internal_error", f"{type(e).__name__}: {e}")
+                self._fail(rep, *self._failure(service, e))
+            self.log_outcome(service.name, number, rep, t0)
             return rep
         return handler
 
     def _activity_handler(self, service: Activity):
         async def handler(req, rep):
+            t0 = time.monotonic()
             try:
                 self._check(service, req)
                 act = self._start(service, req, rep)
-            except GenomError as e:
-                return self._fail(rep, e.name, e.detail)
-            except Exception as e:
-                self.node.get_logger().error(traceback.format_exc())
-                return self._fail(rep, "genom::internal_error", f"{type(e).__name__}: {e}")
+            except Exception as e:  # refused before it started: no activity id
+                self._fail(rep, *self._failure(service, e))
+                self.log_outcome(service.name, 0, rep, t0)
+                return rep
             return await act.done
         return handler
 
@@ -214,6 +203,7 @@ class Module:
             victims = [a for a in running if a.request in service.interrupts]
             for a in victims:
                 a.stop_requested = True
+                a.stop_time = a.stop_time or time.monotonic()
             aid = self._next_id
             self._next_id += 1
             act = RunningActivity(self, service, aid, req, rep, victims)
@@ -228,6 +218,8 @@ class Module:
 
     def step(self, act: RunningActivity) -> None:
         """Run an activity's codels until it pauses or ends (called by its task thread)."""
+        if act.ended.is_set():
+            return
         if act.status == "waiting":
             if act.stop_requested:  # interrupted before it began: nothing of it to stop
                 return self._end(act, "genom::interrupted", "interrupted before it started")
@@ -249,31 +241,35 @@ class Module:
                 if codel is None:
                     raise GenomError("genom::internal_error", f"no codel for state {act.state!r}")
                 result = codel(act)
+                if act.ended.is_set():  # failed by the watchdog while the codel ran
+                    return
                 if isinstance(result, Pause):
                     self._set_state(act, result.state)
                     return
                 self._set_state(act, result)
-        except GenomError as e:
-            self._end(act, e.name, e.detail)
         except Exception as e:
-            self.node.get_logger().error(traceback.format_exc())
-            self._end(act, "genom::internal_error", f"{type(e).__name__}: {e}")
+            self._end(act, *self._failure(act.service, e))
 
     def _set_state(self, act, state):
         if state != act.state:
             act.state = state
             self._dirty = True
 
-    def _end(self, act: RunningActivity, exception: str | None = None, detail: str = ""):
-        rep = act.rep
+    def _end(self, act: RunningActivity, exception: str | None = None, detail: str = "",
+             rep=None):
+        """Reply and forget the activity (once: the task and the watchdog may both try)."""
+        with self._lock:
+            if act.ended.is_set():
+                return
+            act.ended.set()
+            self._activities.pop(act.id, None)
+        rep = act.rep if rep is None else rep
         if exception is None:
             rep.success = True
         else:
             self._fail(rep, exception, detail)
-        with self._lock:
-            self._activities.pop(act.id, None)
         self._tasks[act.service.task].remove(act)
-        act.ended.set()
+        self.log_outcome(act.request, act.id, rep, act.t0)
         act.done.set_result(rep)
         self._wake_executor()
         self.publish_state()
@@ -289,37 +285,50 @@ class Module:
             victims = [self._activities[i] for i in ids if i in self._activities]
             for a in victims:
                 a.stop_requested = True
+                a.stop_time = a.stop_time or time.monotonic()
         for a in victims:
             self._tasks[a.service.task].wake()
         return victims
 
-    async def _await_end(self, victims) -> bool:
-        deadline = time.monotonic() + STOP_TIMEOUT
+    def _watchdog(self):
+        """Fail the interrupted activities past their stop_timeout; expire calls (control task)."""
+        now = time.monotonic()
+        with self._lock:
+            stuck = [a for a in self._activities.values()
+                     if a.stop_time is not None and now - a.stop_time > a.service.stop_timeout]
+        for a in stuck:
+            detail = (f"did not stop within {a.service.stop_timeout:g} s of its interruption "
+                      f"(in state {a.state!r})")
+            self.node.get_logger().error(f"{a.request} #{a.id}: {detail}")
+            fresh = type(a.rep)()  # the codel may still be writing into a.rep
+            if hasattr(fresh, "activity_id"):
+                fresh.activity_id = a.id
+            self._end(a, "genom::internal_error", detail, rep=fresh)
+        self._calls.check()
+
+    async def _await_end(self, victims) -> None:
+        """Until every victim ended: interrupted, or failed by the watchdog."""
         for a in victims:
-            while not a.ended.is_set():
-                if time.monotonic() > deadline:
-                    return False
-                await _sleep(self.node, 0.005)
-        return True
+            await a.done
 
     async def _abort_activity(self, req, rep):
+        t0, number = time.monotonic(), self._request_number()
         victims = self.stop([req.id])
         if not victims:
-            return self._fail(rep, "genom::unknown_activity", f"no running activity {req.id}")
-        if not await self._await_end(victims):
-            return self._fail(rep, "genom::timeout", f"activity {req.id} did not stop in {STOP_TIMEOUT} s")
-        rep.success = True
+            self._fail(rep, "genom::unknown_activity", f"no running activity {req.id}")
+        else:
+            await self._await_end(victims)
+            rep.success = True
+        self.log_outcome("abort_activity", number, rep, t0)
         return rep
 
     async def _kill(self, req, rep):
         with self._lock:
             ids = list(self._activities)
         victims = self.stop(ids)
-        ok = await self._await_end(victims)
+        await self._await_end(victims)
         rep.stopped = [a.id for a in victims]
-        rep.success = ok
-        if not ok:
-            self._fail(rep, "genom::timeout", "some activities did not stop")
+        rep.success = True
         self.killed.set()
         return rep
 
@@ -353,96 +362,6 @@ class Module:
             if not a.ended.is_set():
                 a.done.set_result(self._fail(a.rep, "genom::interrupted", "module shut down"))
         self.node.destroy_node()
-
-
-async def _sleep(node: Node, seconds: float):
-    """Yield to the executor for about `seconds` without blocking it."""
-    fut = Future()
-    timer = node.create_timer(seconds, lambda: fut.done() or fut.set_result(None),
-                              callback_group=ReentrantCallbackGroup())
-    try:
-        await fut
-    finally:
-        node.destroy_timer(timer)
-
-
-class TaskThread(threading.Thread):
-    """A GenoM execution task: runs its permanent codel and its activities every period."""
-
-    def __init__(self, module: Module, decl):
-        super().__init__(name=f"{module.name}.{decl.name}", daemon=True)
-        self.module, self.decl = module, decl
-        self._acts: list[RunningActivity] = []
-        self._acts_lock = threading.Lock()
-        self._wake = threading.Event()
-        self._halt = False
-        self.cycles = self.overruns = 0
-        self.last_duration = self.max_duration = 0.0
-
-    def add(self, act):
-        with self._acts_lock:
-            self._acts.append(act)
-        self._wake.set()
-
-    def remove(self, act):
-        with self._acts_lock:
-            if act in self._acts:
-                self._acts.remove(act)
-
-    def wake(self):
-        self._wake.set()
-
-    def halt(self):
-        self._halt = True
-        self._wake.set()
-        if self.is_alive() and threading.current_thread() is not self:
-            self.join(timeout=2.0)
-
-    @property
-    def period(self) -> float:
-        if self.decl.period_parameter:
-            return float(getattr(self.module.params, self.decl.period_parameter))
-        return float(self.decl.period)
-
-    def info(self) -> TaskInfo:
-        return TaskInfo(name=self.decl.name, period=self.period, cycles=self.cycles,
-                        overruns=self.overruns, last_duration=self.last_duration,
-                        max_duration=self.max_duration)
-
-    def run(self):
-        period = self.period
-        permanent = self.decl.permanent
-        ctx = Context(self.module)
-        next_cycle = time.monotonic()
-        while not self._halt:
-            t0 = time.monotonic()
-            if permanent:
-                try:
-                    permanent(ctx)
-                except Exception:
-                    self.module.node.get_logger().error(traceback.format_exc())
-            with self._acts_lock:
-                acts = list(self._acts)
-            for act in acts:
-                self.module.step(act)
-            duration = time.monotonic() - t0
-            self.cycles += 1
-            self.last_duration = duration
-            self.max_duration = max(self.max_duration, duration)
-            with self._acts_lock:
-                idle = not self._acts
-            if period > 0:
-                if duration > period:
-                    self.overruns += 1
-                next_cycle = max(next_cycle + period, time.monotonic())
-                if idle and not permanent:
-                    self._wake.wait()  # nothing to run until an activity arrives
-                    next_cycle = time.monotonic()
-                else:
-                    self._wake.wait(max(0.0, next_cycle - time.monotonic()))
-            else:  # aperiodic: sleep until an activity arrives, else cycle at once (1 ms yield)
-                self._wake.wait(None if idle and not permanent else 0.001)
-            self._wake.clear()
 
 
 def spin(modules: list[Module], executor=None) -> None:

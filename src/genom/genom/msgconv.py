@@ -1,4 +1,4 @@
-"""ROS messages to and from plain dicts (YAML), and a finiteness check over all float fields.
+"""ROS messages to and from plain dicts (YAML); the finiteness check of float fields is `finite.py`.
 
 There is no rosidl_runtime_py in the wheels; this is the small part of it the CLI and the kit need.
 """
@@ -8,6 +8,8 @@ import array
 import importlib
 
 import numpy as np
+
+from .finite import non_finite_fields  # noqa: F401  (the check lives in finite.py)
 
 
 def import_type(name: str):
@@ -97,24 +99,6 @@ def _coerce(ftype: str, val, where: str):
     except (TypeError, ValueError):
         raise ValueError(f"{where}: {val!r} is not a valid {ftype}") from None
     return val
-
-
-def non_finite_fields(msg, prefix: str = "") -> list[str]:
-    """Names of the float fields (at any depth) that hold NaN or infinity."""
-    bad = []
-    for name, ftype in msg.get_fields_and_field_types().items():
-        value = getattr(msg, name)
-        path = f"{prefix}{name}"
-        if _is_message(value):
-            bad += non_finite_fields(value, path + ".")
-        elif isinstance(value, (list, tuple)) and value and _is_message(value[0]):
-            for i, item in enumerate(value):
-                bad += non_finite_fields(item, f"{path}[{i}].")
-        elif "float" in ftype or "double" in ftype:
-            arr = np.asarray(value, dtype=float)
-            if not np.all(np.isfinite(arr)):
-                bad.append(path)
-    return bad
 
 
 def to_yaml(msg) -> str:

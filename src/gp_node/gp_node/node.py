@@ -1,22 +1,6 @@
 """gP: the grasp planner (thesis chapter 3, Fig. 5.4) as a GenoM module.
 
-    component gp
-      port in  imap_interfaces::Objects objmod/objects;      -- object models and the scene
-      port in  sensor_msgs::JointState qarm/state;           -- the robot's start configuration
-      port out imap_interfaces::Grasp grasp;
-      port out trajectory_msgs::JointTrajectory path;
-      task planner { aperiodic };
-      activity plan_grasp (GP_op)     { throws unknown_object, not_watertight, degenerate_mesh,
-                                        no_grasp, unreachable };
-      activity plan_grasp_set (SG_op) { same };
-      activity plan_path (PP_op)      { throws unknown_object, unknown_planner, start_in_collision,
-                                        goal_in_collision, no_path };
-      activity stable_placements (SP_op) { throws unknown_object, unknown_support, no_placement };
-      activity check_compatibility (CT_op) { throws unknown_object, incompatible };
-      activity decompose (OD_op)      { throws unknown_object, not_watertight, degenerate_mesh,
-                                        no_partition };
-      activity plan_double_grasp (IGP_op) { throws unknown_object, not_watertight, degenerate_mesh,
-                                        no_double_grasp };
+`imap list --gen gp` prints its declaration (the GenoM .gen text, rendered from `component`).
 """
 from __future__ import annotations
 
@@ -492,23 +476,27 @@ component = Component(
     tasks=[Task("planner")],
     services=[
         Activity("plan_grasp", PlanGrasp, task="planner", validate=check,
-                 throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_grasp", "unreachable"],
+                 throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_grasp", "unreachable",
+                         "no_partition", "no_path"],
                  codels={"start": plan_grasp}),
         Activity("plan_grasp_set", PlanGraspSet, task="planner", validate=check,
-                 throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_grasp", "unreachable"],
+                 throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_grasp", "unreachable",
+                         "no_partition"],
                  codels={"start": plan_grasp_set}),
         Activity("plan_path", PlanPath, task="planner", validate=check_path,
                  throws=["unknown_object", "unknown_planner", "start_in_collision", "goal_in_collision",
                          "no_path"],
                  codels={"start": plan_path}),
         Activity("stable_placements", StablePlacements, task="planner",
-                 throws=["unknown_object", "unknown_support", "no_placement"],
+                 throws=["unknown_object", "unknown_support", "no_placement", "not_watertight",
+                         "degenerate_mesh"],
                  codels={"start": stable_placements}),
         Activity("check_compatibility", CheckCompatibility, task="planner",
-                 throws=["unknown_object", "incompatible"],
+                 throws=["unknown_object", "incompatible", "not_watertight", "degenerate_mesh"],
                  codels={"start": check_compatibility}),
         Activity("plan_double_grasp", PlanDoubleGrasp, task="planner", validate=check_double,
-                 throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_double_grasp"],
+                 throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_double_grasp",
+                         "no_partition"],
                  codels={"start": plan_double_grasp}),
         Activity("decompose", Decompose, task="planner", validate=check_decompose,
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_partition"],

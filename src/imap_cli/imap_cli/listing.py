@@ -1,6 +1,11 @@
-"""`imap list`: the modules in the graph, their requests (control / execution) and posters."""
+"""`imap list`: the modules in the graph, their requests (control / execution) and posters;
+`imap list --gen MODULE`: a module's declaration as GenoM `.gen` text (no graph needed)."""
 from __future__ import annotations
 
+import glob
+import importlib
+import os
+import sys
 import time
 
 import rclpy
@@ -25,7 +30,36 @@ def settled_modules(node, wait: float, quiet: float = 1.0) -> dict:
     return found
 
 
+def component_spec(module: str, graphs: list[str]) -> str | None:
+    """'pkg.mod:attr' of instance `module` in the first graph file that names it."""
+    from .up import load_graph
+
+    if ":" in module:
+        return module
+    for path in graphs:
+        spec = load_graph(path).get(module)
+        if spec:
+            return spec["component"]
+    return None
+
+
+def print_gen(module: str, graph: str | None) -> int:
+    from genom import render_gen
+
+    graphs = [graph] if graph else sorted(glob.glob(os.path.join(os.environ.get("IMAP_ROOT", "."),
+                                                                 "graphs", "*.yaml")))
+    spec = component_spec(module, graphs)
+    if spec is None:
+        print(f"no module {module!r} in {', '.join(graphs) or 'no graph file'}", file=sys.stderr)
+        return 2
+    mod_name, attr = spec.split(":")
+    print(render_gen(getattr(importlib.import_module(mod_name), attr)))
+    return 0
+
+
 def run(args) -> int:
+    if getattr(args, "gen", None):
+        return print_gen(args.gen, args.graph)
     node = cli_node("list")
     try:
         found = settled_modules(node, args.wait)

@@ -25,6 +25,11 @@ def parser() -> argparse.ArgumentParser:
 
     ls = sub.add_parser("list", help="modules, their requests and posters")
     ls.add_argument("--wait", type=float, default=3.0, help="s at most to let discovery settle")
+    ls.add_argument("--gen", metavar="MODULE", default=None,
+                    help="print MODULE's declaration as GenoM .gen text (a graph's instance name, "
+                         "or pkg.module:component)")
+    ls.add_argument("--graph", default=None, help="with --gen: the graph file naming MODULE "
+                                                  "(default: every graphs/*.yaml)")
 
     u = sub.add_parser("up", help="start a graph of modules (Ctrl-C stops them all)")
     u.add_argument("graph", nargs="?", help="graph file (default graphs/imap.yaml)")

@@ -1,12 +1,6 @@
 """IMAP: the supervisor (thesis chapter 2, Fig. 2.3) as a GenoM module.
 
-    component imap
-      port in  imap_interfaces::Objects objmod/objects;
-      port in  sensor_msgs::JointState qarm/state;
-      port out imap_interfaces::ImapState state;
-      task supervisor { period 10 ms };
-      activity pick_and_place { runs fsm.PICK_AND_PLACE; throws no_placement, no_grasp,
-                                needs_regrasp, no_path, execution_failed, grasp_failed, world_model };
+`imap list --gen imap` prints its declaration (the GenoM .gen text, rendered from `component`).
 
 Each state of the machine sends its operator's request (built here from what earlier states
 returned), waits for the reply and moves on the reply's flag. Every call is written to the poster

@@ -1,16 +1,7 @@
 """ObjMod: the world model, object models and locations (thesis 2.1.1-2.1.2, 5.2.3, Fig. 5.4),
 as a GenoM module. gP, fingm, qarm and IMAP read its poster; nobody else holds where objects are.
 
-    component objmod
-      port in  sensor_msgs::JointState qarm/state;    -- the tool frame an attached object follows
-      port out imap_interfaces::Objects objects;      -- every model, pose, mass properties
-      task follow { period: follow_period (0.1 s) };  -- attached objects follow the tool
-      control load_object(in id, source, pose, scale, density, fixed) { throws unreadable_mesh,
-                          empty_mesh, no_volume, not_watertight, attached };
-      control load_scene(in path) { throws unreadable_scene, bad_scene, <mesh exceptions>, attached };
-      control set_object_pose(in id, pose) { throws unknown_object, attached };
-      control attach(in id) { throws unknown_object, fixed, attached, no_robot_state };
-      control detach(in id, set_pose, pose) { throws unknown_object, not_attached };
+`imap list --gen objmod` prints its declaration (the GenoM .gen text, rendered from `component`).
 
 Every request is quick (a YCB mesh loads in ~0.1 s): all are control requests.
 """

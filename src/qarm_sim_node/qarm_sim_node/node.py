@@ -1,14 +1,6 @@
 """qarm: the simulated robot (PA10-6C arm, Neobotix-class base, fingers), as a GenoM module.
 
-    component qarm
-      port out sensor_msgs::JointState state;          -- every servo period, simulated clock
-      task servo { period: parameter period (default 10 ms) };  -- integrates the motion
-      activity goto(in target, in speed_scale) { interrupts goto, track, stop; throws
-               unknown_joint, joint_limit, bad_input };
-      activity track(in trajectory) { interrupts goto, track, stop; throws unknown_joint,
-               joint_limit, speed_limit, not_time_ordered, nonholonomic, start_mismatch };
-      activity stop { interrupts goto, track, stop };  -- decelerate within limits
-      activity move_fingers(in target) { interrupts move_fingers };  -- beside arm motions
+`imap list --gen qarm` prints its declaration (the GenoM .gen text, rendered from `component`).
 
 Every activity's stop codel decelerates the joints it drives within their acceleration limits,
 so a new motion, `stop` or `abort_activity` halts the robot smoothly. The `time_scale` parameter

@@ -1,13 +1,6 @@
 """xarm: trajectory time planning and execution of the arm (thesis 5.2.3), as a GenoM module.
 
-    component xarm
-      port in  sensor_msgs::JointState qarm/state;
-      port out trajectory_msgs::JointTrajectory trajectory;
-      task exec { period: 10 ms };
-      activity track_path(in path, in speed_scale, in dry_run, in joint_space) {
-        codels start (plan), execute (qarm/track), wait, stop (qarm/stop);
-        interrupts track_path; throws unknown_joint, joint_limit, no_robot_state,
-        execution_failed };
+`imap list --gen xarm` prints its declaration (the GenoM .gen text, rendered from `component`).
 """
 from __future__ import annotations
 
