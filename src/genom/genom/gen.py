@@ -6,9 +6,12 @@ outputs, task, codels, interrupts and throws.
 """
 from __future__ import annotations
 
+import textwrap
+
 from .declaration import STOP_TIMEOUT, Activity, Component, qualified
 
 KIT_FIELDS = ("success", "exception", "detail")  # every reply's status fields
+WIDTH = 100
 
 
 def _type(cls) -> str:
@@ -26,8 +29,9 @@ def _period(seconds: float) -> str:
 
 
 def _signature(service) -> str:
-    ins = [f"in {f}" for f in service.type.Request.get_fields_and_field_types()]
-    outs = [f"out {f}" for f in service.type.Response.get_fields_and_field_types() if f not in KIT_FIELDS]
+    """name(in a, in b, out c): non-breaking spaces keep 'in a' on one line when wrapped."""
+    ins = [f"in\xa0{f}" for f in service.type.Request.get_fields_and_field_types()]
+    outs = [f"out\xa0{f}" for f in service.type.Response.get_fields_and_field_types() if f not in KIT_FIELDS]
     return f"{service.name}({', '.join(ins + outs)})"
 
 
@@ -45,10 +49,12 @@ def _request(component: Component, service) -> list[str]:
     if service.throws:
         attrs.append("throws " + ", ".join(_exception(component.name, t) for t in service.throws))
     kind = "activity" if isinstance(service, Activity) else "function"
-    head = f"  {kind} {_signature(service)}"
-    if not attrs:
-        return [f"{head};  -- {_type(service.type)}"]
-    return [f"{head} {{  -- {_type(service.type)}"] + [f"    {a};" for a in attrs] + ["  };"]
+    head = f"  {kind} {_signature(service)}" + (f" {{  -- {_type(service.type)}" if attrs else
+                                                f";  -- {_type(service.type)}")
+    lines = textwrap.wrap(head, width=WIDTH, subsequent_indent="      ", break_long_words=False)
+    lines += textwrap.wrap("; ".join(attrs) + ";", width=WIDTH, initial_indent="    ",
+                           subsequent_indent="      ", break_long_words=False) if attrs else []
+    return [line.replace("\xa0", " ") for line in lines] + (["  };"] if attrs else [])
 
 
 def render_gen(component: Component) -> str:
