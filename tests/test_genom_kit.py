@@ -293,7 +293,8 @@ def _peer():
 def test_a_request_to_a_module_killed_meanwhile_ends_within_its_deadline(demo_graph, client):
     peer = _peer()
     try:
-        ok = client.call(Wait, "/demo/relay", duration=0.05, timeout=30)  # waits for discovery
+        client.client(Wait, "/demo_peer/wait", timeout=120)  # the peer is up (slow on a loaded machine)
+        ok = client.call(Wait, "/demo/relay", duration=0.05, timeout=30)
         assert ok.success, ok
         duration = 2.0
         relay = client.call_async(Wait, "/demo/relay", duration=duration)

@@ -57,12 +57,14 @@ class Builtins:
         return rep
 
     async def _kill(self, req, rep):
+        t0, number = time.monotonic(), self._request_number()
         with self._lock:
             ids = list(self._activities)
         victims = self.stop(ids)
         await self._await_end(victims)
         rep.stopped = [a.id for a in victims]
         rep.success = True
+        self.log_outcome("kill", number, rep, t0)
         self.killed.set()
         return rep
 

@@ -218,7 +218,11 @@ class Module(Builtins):
         return act
 
     def step(self, act: RunningActivity) -> None:
-        """Run an activity's codels until it pauses or ends (called by its task thread)."""
+        """Run an activity's codels until it pauses or ends (called by its task thread only: the
+        executor, which answers control requests and abort_activity, never runs a codel)."""
+        if not isinstance(threading.current_thread(), TaskThread):
+            raise RuntimeError(f"{act.request}: activity codels run in their task, not on "
+                               f"{threading.current_thread().name}")
         if act.ended.is_set():
             return
         if act.status == "waiting":
