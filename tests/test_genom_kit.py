@@ -335,3 +335,28 @@ def test_a_nan_deep_in_a_16k_face_mesh_is_found():
     traj = JointTrajectory(points=[JointTrajectoryPoint(positions=[0.0]), JointTrajectoryPoint(),
                                    JointTrajectoryPoint(positions=[1.0, math.nan])])
     assert non_finite_fields(traj) == ["points[2].positions"]
+
+
+MODULES = {"gp": "gp_node", "imap": "imap_node", "objmod": "objmod_node", "qarm": "qarm_sim_node",
+           "xarm": "xarm_node", "fingm": "fingm_node"}
+
+
+@pytest.mark.parametrize("name", sorted(MODULES))
+def test_every_exception_a_module_names_is_declared_by_one_of_its_requests(name):
+    """Each `<module>::x` its package's code names (in any file: helpers included) is thrown by
+    some request of its Component; otherwise the kit would turn it into genom::internal_error."""
+    import importlib
+    import re
+
+    package = MODULES[name]
+    component = importlib.import_module(f"{package}.node").component
+    declared = {t if "::" in t else f"{name}::{t}" for s in component.services for t in s.throws}
+    folder = os.path.join(ROOT, "src", package, package)
+    named = set()
+    for file in os.listdir(folder):
+        if file.endswith(".py"):
+            with open(os.path.join(folder, file)) as f:
+                named |= set(re.findall(rf'"!?({name}::[a-z_{{}}]+)"', f.read()))
+    named = {n.replace("{name}", end) for n in named for end in ("start", "goal")}
+    assert named, f"no {name}:: exception found in {folder}"
+    assert named <= declared, sorted(named - declared)

@@ -1,6 +1,8 @@
 """gP: the grasp planner (thesis chapter 3, Fig. 5.4) as a GenoM module.
 
 `imap list --gen gp` prints its declaration (the GenoM .gen text, rendered from `component`).
+The thesis' operators: plan_grasp GP_op, plan_grasp_set SG_op, plan_path PP_op, stable_placements
+SP_op, check_compatibility CT_op, decompose OD_op, plan_double_grasp IGP_op.
 """
 from __future__ import annotations
 
