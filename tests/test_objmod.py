@@ -119,6 +119,51 @@ def test_bad_scene_files_are_refused_with_a_named_exception(tmp_path, text, name
     assert err.value.name == name and words in err.value.detail
 
 
+@pytest.mark.parametrize("text, words", [
+    ("objects: [{id: a, box: [1e308, 1e308, 1e308]}]", "a box needs three sizes"),
+    ("objects: [{id: a, box: [0.1, 0.1, 0.1], xyz: [1e308, 0, 0]}]", "outside the workspace"),
+    ("objects: [{id: 'a b', box: [0.1, 0.1, 0.1]}]", "object id"),
+    ("objects: [{id: a, box: [0.1, 0.1, 0.1], density: 1e9}]", "density"),
+    ("objects: [{id: a, box: [0.1, 0.1, 0.1], scale: 1e6}]", "scale"),
+])
+def test_scene_files_are_held_to_the_declared_limits(tmp_path, text, words):
+    with pytest.raises(ObjmodError) as err:
+        scene_file.load(write_scene(tmp_path, text))
+    assert err.value.name == "objmod::bad_scene" and words in err.value.detail
+
+
+def test_mesh_sources_are_refused_by_their_size_before_they_are_read(tmp_path):
+    from objmod_node import mesh_source
+    from objmod_node.limits import Limits
+
+    from objmod_node import model
+
+    garbage = tmp_path / "garbage.stl"                     # text of no encoding, no facet
+    garbage.write_bytes(b"solid x\nfacet normal \xff\xfe garbage\n" * 50)
+    with pytest.raises(ObjmodError) as err:
+        model.build("g", "garbage.stl", *mesh_source.read(str(garbage)))
+    assert err.value.name in ("objmod::unreadable_mesh", "objmod::empty_mesh"), err.value.detail
+    huge = tmp_path / "huge.stl"                           # sparse: 65 MB that are never read
+    with open(huge, "wb") as f:
+        f.truncate(65_000_000)
+    with pytest.raises(ObjmodError) as err:
+        mesh_source.read(str(huge))
+    assert err.value.name == "objmod::too_large" and "65000000 bytes" in err.value.detail
+    block = tmp_path / "block.stl"                         # binary STL: 12 triangles in its header
+    trimesh.creation.box(extents=(0.1, 0.1, 0.1)).export(str(block))
+    with pytest.raises(ObjmodError) as err:
+        mesh_source.read(str(block), limits=Limits(max_faces=10))
+    assert err.value.name == "objmod::too_large" and "12 triangles" in err.value.detail
+    with pytest.raises(ObjmodError) as err:
+        mesh_source.read("ycb:025_mug", limits=Limits(max_faces=1000))   # read, then counted
+    assert err.value.name == "objmod::too_large"
+    assert len(mesh_source.read(str(block))[1]) == 12
+    for source in ("box:1e308,1e308,1e308", "box:0,1,1", "box:1,1", "box:nan,1,1"):
+        with pytest.raises(ObjmodError) as err:
+            mesh_source.read(source)
+        assert err.value.name == "genom::bad_input", source
+
+
 # the world model (plain) --------------------------------------------------------------------------
 def box_model(id="cube", size=(0.06, 0.06, 0.06), pose=None, fixed=False):
     from objmod_node import mesh_source, model
@@ -305,8 +350,15 @@ def test_refusals_leave_the_world_unchanged_and_the_module_running(objmod_graph,
     (tmp_path / "flat.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n")
     (tmp_path / "empty.stl").write_text("solid x\nendsolid x\n")
     (tmp_path / "bad.yaml").write_text("objects: [{id: mug, source: 'ycb:025_mug'}, {id: x, box: [1, 1]}]\n")
-    nan = Pose()
+    (tmp_path / "garbage.stl").write_bytes(b"solid x\nfacet normal \xff\xfe garbage\n" * 50)
+    with open(tmp_path / "huge.stl", "wb") as f:
+        f.truncate(65_000_000)                          # sparse: refused by its size, never read
+    nan, far, flat_quat, tiny_quat, zero_quat = Pose(), Pose(), Pose(), Pose(), Pose()
     nan.position.x = float("nan")
+    far.position.x = 1e308
+    flat_quat.orientation.w = 2.0
+    tiny_quat.orientation.w, tiny_quat.orientation.x = 1e-200, 1e-200   # its norm underflows
+    zero_quat.orientation.w = 0.0
     before = world_summary(poster(client))
     refused = [
         (LoadObject, "load_object", dict(id="mug", source=str(tmp_path / "missing.stl")), "objmod::unreadable_mesh"),
@@ -315,6 +367,19 @@ def test_refusals_leave_the_world_unchanged_and_the_module_running(objmod_graph,
         (LoadObject, "load_object", dict(id="mug", source=str(tmp_path / "flat.obj")), "objmod::no_volume"),
         (LoadObject, "load_object", dict(id="mug", source="ycb:025_mug", pose=nan), "genom::bad_input"),
         (LoadObject, "load_object", dict(id="", source="ycb:025_mug"), "genom::bad_input"),
+        (LoadObject, "load_object", dict(id="mug", source=str(tmp_path / "garbage.stl")), "objmod::empty_mesh"),
+        (LoadObject, "load_object", dict(id="mug", source=str(tmp_path / "huge.stl")), "objmod::too_large"),
+        (LoadObject, "load_object", dict(id="mug", source="box:1e308,1e308,1e308"), "genom::bad_input"),
+        (LoadObject, "load_object", dict(id="mug", source="box:0.1,0.1,0.1", scale=1e300), "genom::bad_input"),
+        (LoadObject, "load_object", dict(id="my mug", source="box:0.1,0.1,0.1"), "genom::bad_input"),
+        (LoadObject, "load_object", dict(id="x" * 1000, source="box:0.1,0.1,0.1"), "genom::bad_input"),
+        (LoadObject, "load_object", dict(id="mug", source="ycb:025_mug", pose=tiny_quat), "genom::bad_input"),
+        (LoadObject, "load_object", dict(id="mug", source="ycb:025_mug", pose=zero_quat), "genom::bad_input"),
+        (LoadObject, "load_object", dict(id="kitchen_table", source="box:0.1,0.1,0.1"), "objmod::fixed"),
+        (SetObjectPose, "set_object_pose", dict(id="kitchen_table"), "objmod::fixed"),
+        (SetObjectPose, "set_object_pose", dict(id="mug", pose=far), "genom::bad_input"),
+        (SetObjectPose, "set_object_pose", dict(id="mug", pose=flat_quat), "genom::bad_input"),
+        (Detach, "detach", dict(id="mug", set_pose=True, pose=far), "genom::bad_input"),
         (LoadScene, "load_scene", dict(path=str(tmp_path / "bad.yaml")), "objmod::bad_scene"),
         (LoadScene, "load_scene", dict(path=str(tmp_path / "none.yaml")), "objmod::unreadable_scene"),
         (SetObjectPose, "set_object_pose", dict(id="ghost"), "objmod::unknown_object"),

@@ -6,13 +6,15 @@ as a GenoM module. gP, fingm, qarm and IMAP read its poster; nobody else holds w
       port out imap_interfaces::Objects objects;      -- every model, pose, mass properties
       task follow { period: follow_period (0.1 s) };  -- attached objects follow the tool
       control load_object(in id, source, pose, scale, density, fixed) { throws unreadable_mesh,
-                          empty_mesh, no_volume, not_watertight, attached };
+                          empty_mesh, no_volume, not_watertight, too_large, fixed, attached };
       control load_scene(in path) { throws unreadable_scene, bad_scene, <mesh exceptions>, attached };
-      control set_object_pose(in id, pose) { throws unknown_object, attached };
+      control set_object_pose(in id, pose) { throws unknown_object, fixed, attached };
       control attach(in id) { throws unknown_object, fixed, attached, no_robot_state };
       control detach(in id, set_pose, pose) { throws unknown_object, not_attached };
 
-Every request is quick (a YCB mesh loads in ~0.1 s): all are control requests.
+Every request is quick (a YCB mesh loads in ~0.1 s): all are control requests. Inputs are held to
+the limits of limits.py before any work (parameters max_faces, max_file_bytes); fixed furniture
+(a scene's fixed parts) is neither replaced by load_object nor moved by set_object_pose.
 """
 from __future__ import annotations
 
@@ -29,12 +31,13 @@ from imap_interfaces.msg import Objects
 from imap_interfaces.srv import Attach, Detach, LoadObject, LoadScene, SetObjectPose
 from imap_robots import joint_state, load, mesh_msg
 
+from . import limits as L
 from . import mesh_source, model, scene_file
 from .errors import ObjmodError
 from .msgs import MessageCache
 from .world import World
 
-MESH_ERRORS = ["unreadable_mesh", "empty_mesh", "no_volume", "not_watertight"]
+MESH_ERRORS = ["unreadable_mesh", "empty_mesh", "no_volume", "not_watertight", "too_large"]
 
 
 def refusing(codel):
@@ -55,18 +58,19 @@ def _path(path: str) -> str:
     return os.path.join(os.environ["IMAP_ROOT"], path)
 
 
-def _scene_models(path: str):
-    scene = scene_file.load(_path(path))
+def _scene_models(path: str, limits: L.Limits):
+    scene = scene_file.load(_path(path), limits)
     return scene, [model.build(p.id, p.source, p.vertices, p.faces, p.pose, p.density, p.fixed, p.support)
                    for p in scene.objects]
 
 
 def init(m):
     ids = SimpleNamespace(world=World(), cache=MessageCache(), lock=threading.Lock(),
-                          robot=load(m.params.end_effector), last_state=None)
+                          robot=load(m.params.end_effector), last_state=None,
+                          limits=L.Limits(int(m.params.max_faces), int(m.params.max_file_bytes)))
     if m.params.scene:
         try:
-            _, models = _scene_models(m.params.scene)
+            _, models = _scene_models(m.params.scene, ids.limits)
         except ObjmodError as e:
             raise RuntimeError(f"objmod: cannot load scene {m.params.scene!r}: {e}") from None
         ids.world.replace(models)
@@ -110,25 +114,66 @@ def follow(c) -> None:
         publish(c)
 
 
+def limited(validator):
+    """A validator whose limits.py refusals are the request's genom::bad_input."""
+    @functools.wraps(validator)
+    def check(c):
+        try:
+            validator(c)
+        except ObjmodError as e:
+            raise BadInput(e.detail) from None
+    return check
+
+
+@limited
 def check_id(c):
-    if not c.req.id:
-        raise BadInput("no object id")
+    L.check_id(c.req.id)
 
 
+@limited
 def check_load_object(c):
-    check_id(c)
-    if c.req.scale < 0 or c.req.density < 0:
-        raise BadInput(f"scale ({c.req.scale}) and density ({c.req.density}) must be >= 0 (0: default)")
+    L.check_id(c.req.id)
+    L.check_text("source", c.req.source)
+    L.check_pose(c.req.pose)
+    L.check_scale_density(c.req.scale, c.req.density)
+
+
+@limited
+def check_set_object_pose(c):
+    L.check_id(c.req.id)
+    L.check_pose(c.req.pose)
+
+
+@limited
+def check_detach(c):
+    L.check_id(c.req.id)
+    if c.req.set_pose:
+        L.check_pose(c.req.pose)
+
+
+@limited
+def check_load_scene(c):
+    L.check_text("path", c.req.path)
+
+
+def _not_furniture(world: World, id: str, doing: str) -> None:
+    if id in world.models and world.models[id].fixed:
+        raise ObjmodError("objmod::fixed", f"{id!r} is fixed furniture of the scene: it cannot be {doing} "
+                          "(load another scene to change the furniture)")
 
 
 @refusing
 def load_object(c):
     r = c.req
     library = r.source.startswith(("ycb:", "box:"))
-    v, f = mesh_source.read(r.source if library else _path(r.source))
-    obj = model.build(r.id, r.source, v * (r.scale or 1.0), f, mesh_msg.pose_matrix(r.pose),
-                      r.density, r.fixed)
     with c.ids.lock:
+        _not_furniture(c.ids.world, r.id, "replaced")   # before the work, and again after it
+    v, f = mesh_source.read(r.source if library else _path(r.source), limits=c.ids.limits)
+    v = v * (r.scale or 1.0)
+    L.check_extent(r.source, v)
+    obj = model.build(r.id, r.source, v, f, mesh_msg.pose_matrix(r.pose), r.density, r.fixed)
+    with c.ids.lock:
+        _not_furniture(c.ids.world, r.id, "replaced")
         c.ids.world.load(obj)
         c.rep.object = c.ids.cache.model_msg(obj)
     c.rep.detail = obj.note
@@ -138,7 +183,7 @@ def load_object(c):
 @refusing
 def load_scene(c):
     if c.req.path:
-        scene, models = _scene_models(c.req.path)
+        scene, models = _scene_models(c.req.path, c.ids.limits)
         names, positions = scene.robot_start.joints()
         c.rep.robot_start = JointState(name=names, position=positions)
     else:
@@ -152,6 +197,7 @@ def load_scene(c):
 @refusing
 def set_object_pose(c):
     with c.ids.lock:
+        _not_furniture(c.ids.world, c.req.id, "moved")
         c.ids.world.set_pose(c.req.id, mesh_msg.pose_matrix(c.req.pose))
     publish(c)
 
@@ -177,21 +223,22 @@ def detach(c):
 
 component = Component(
     name="objmod",
-    parameters={"scene": "", "end_effector": "gripper3", "qarm": "qarm", "follow_period": 0.1},
+    parameters={"scene": "", "end_effector": "gripper3", "qarm": "qarm", "follow_period": 0.1,
+                "max_faces": L.Limits.max_faces, "max_file_bytes": L.Limits.max_file_bytes},
     init=init,
     inputs=[Input("state", "/{qarm}/state", JointState)],
     posters=[Poster("objects", Objects)],
     tasks=[Task("follow", period=0.1, permanent=follow, period_parameter="follow_period")],
     services=[
         Control("load_object", LoadObject, load_object, validate=check_load_object,
-                throws=MESH_ERRORS + ["attached"]),
-        Control("load_scene", LoadScene, load_scene,
+                throws=MESH_ERRORS + ["fixed", "attached"]),
+        Control("load_scene", LoadScene, load_scene, validate=check_load_scene,
                 throws=["unreadable_scene", "bad_scene", "attached"] + MESH_ERRORS),
-        Control("set_object_pose", SetObjectPose, set_object_pose, validate=check_id,
-                throws=["unknown_object", "attached"]),
+        Control("set_object_pose", SetObjectPose, set_object_pose, validate=check_set_object_pose,
+                throws=["unknown_object", "fixed", "attached"]),
         Control("attach", Attach, attach, validate=check_id,
                 throws=["unknown_object", "fixed", "attached", "no_robot_state"]),
-        Control("detach", Detach, detach, validate=check_id, throws=["unknown_object", "not_attached"]),
+        Control("detach", Detach, detach, validate=check_detach, throws=["unknown_object", "not_attached"]),
     ],
 )
 

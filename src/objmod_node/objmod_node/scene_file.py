@@ -20,7 +20,8 @@ location of the object and robots"), as YAML. No ROS here: gP's benchmarks and t
         xyz: [1.0, 0.0, 0.75]    # or a free pose: xyz + rpy
 
 Every mesh is loaded (YCB objects, files) so that resting heights are exact; the meshes are as
-read (ObjMod checks them and computes their mass properties when it loads the scene).
+read (ObjMod checks them and computes their mass properties when it loads the scene). Ids, sizes,
+poses and meshes are held to ObjMod's limits (limits.py); a scene file is at most MAX_BYTES.
 """
 from __future__ import annotations
 
@@ -34,6 +35,7 @@ import trimesh
 import yaml
 from scipy.spatial.transform import Rotation
 
+from . import limits as L
 from . import mesh_source
 from .errors import ObjmodError
 
@@ -41,6 +43,8 @@ END_EFFECTORS = ("gripper3", "barrett")
 ARM_JOINTS = 6
 PART_KEYS = {"id", "box", "boxes", "source", "scale", "density", "xyz", "rpy", "yaw", "on", "xy",
              "level", "support"}
+MAX_BYTES = 1 << 20     # a scene file (its meshes are files of their own)
+MAX_PARTS = 1000
 
 
 @dataclass(frozen=True)
@@ -109,10 +113,20 @@ def bad(where: str, detail: str) -> ObjmodError:
     return ObjmodError("objmod::bad_scene", f"{where}: {detail}")
 
 
-def load(path: str) -> Scene:
+def _limited(where: str, check, *args):
+    """A limit of limits.py, refused as a bad scene at `where`."""
+    try:
+        check(*args)
+    except ObjmodError as e:
+        raise bad(where, e.detail) from None
+
+
+def load(path: str, limits: L.Limits = L.Limits()) -> Scene:
     """Read a scene file; ObjmodError (objmod::unreadable_scene, objmod::bad_scene, or the
     mesh's own exception) if it cannot be read."""
     try:
+        if os.path.getsize(path) > MAX_BYTES:
+            raise bad(path, f"{os.path.getsize(path)} bytes > {MAX_BYTES}: a scene file is small")
         with open(path) as f:
             doc = yaml.load(f, Loader=_Yaml12Bools) or {}
     except (OSError, yaml.YAMLError) as e:
@@ -120,11 +134,13 @@ def load(path: str) -> Scene:
     if not isinstance(doc, dict) or set(doc) - {"robot", "fixed", "objects"}:
         raise bad(path, "a scene is a mapping of robot, fixed, objects")
     base_dir = os.path.dirname(os.path.abspath(path))
-    fixed = [_part(e, base_dir, f"{path}: fixed[{i}]", fixed=True, supports={})
-             for i, e in enumerate(doc.get("fixed") or [])]
+    entries = {k: doc.get(k) or [] for k in ("fixed", "objects")}
+    if not all(isinstance(v, list) for v in entries.values()) or sum(map(len, entries.values())) > MAX_PARTS:
+        raise bad(path, f"fixed and objects are lists of at most {MAX_PARTS} entries in all")
+    fixed = [_part(e, base_dir, f"{path}: fixed[{i}]", True, {}, limits) for i, e in enumerate(entries["fixed"])]
     supports = {p.id: p for p in fixed if p.support}
-    movable = [_part(e, base_dir, f"{path}: objects[{i}]", fixed=False, supports=supports)
-               for i, e in enumerate(doc.get("objects") or [])]
+    movable = [_part(e, base_dir, f"{path}: objects[{i}]", False, supports, limits)
+               for i, e in enumerate(entries["objects"])]
     parts = fixed + movable
     ids = [p.id for p in parts]
     dup = sorted({i for i in ids if ids.count(i) > 1})
@@ -190,6 +206,7 @@ def _pose(e, where) -> np.ndarray:
     pose = np.eye(4)
     pose[:3, :3] = Rotation.from_euler("xyz", rpy).as_matrix()
     pose[:3, 3] = _numbers(where, "xyz", e.get("xyz", [0.0, 0.0, 0.0]), 3)
+    _limited(where, L.check_position, pose[:3, 3], "xyz")
     return pose
 
 
@@ -204,35 +221,34 @@ def _boxes(e, where):
         if not isinstance(b, dict) or "box" not in b or set(b) - {"box", "xyz", "rpy", "yaw"}:
             raise bad(w, "each item is {box: [sx, sy, sz], xyz: [x, y, z], rpy or yaw}")
         size = _numbers(w, "box", b["box"], 3)
-        if min(size) <= 0:
-            raise bad(w, f"box sizes must be > 0, got {size}")
+        _limited(w, L.check_box, "box", size)
         meshes.append(trimesh.creation.box(extents=size, transform=_pose(b, w)))
     mesh = meshes[0] if len(meshes) == 1 else trimesh.boolean.union(meshes, engine="manifold")
     return np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
 
 
-def _mesh(e, base_dir, where):
+def _mesh(e, base_dir, where, limits):
     given = [k for k in ("box", "boxes", "source") if k in e]
     if len(given) != 1:
         raise bad(where, "give exactly one of box, boxes, source")
     if "box" in e:
         size = _numbers(where, "box", e["box"], 3)
-        if min(size) <= 0:
-            raise bad(where, f"box sizes must be > 0, got {size}")
+        _limited(where, L.check_box, "box", size)
         return "box:" + ",".join(f"{s:g}" for s in size), *mesh_source.box(size)
     if "boxes" in e:
         return "boxes", *_boxes(e, where)
     source = str(e["source"])
     try:
-        v, f = mesh_source.read(source, base_dir)
+        v, f = mesh_source.read(source, base_dir, limits)
     except ObjmodError as err:
         raise ObjmodError(err.name, f"{where}: {err.detail}") from None
     return source, v, f
 
 
-def _part(e, base_dir, where, fixed: bool, supports: dict) -> Part:
+def _part(e, base_dir, where, fixed: bool, supports: dict, limits: L.Limits) -> Part:
     if not isinstance(e, dict) or not isinstance(e.get("id"), str) or not e["id"]:
         raise bad(where, "each entry is a mapping with a non-empty id")
+    _limited(where, L.check_id, e["id"])
     where = f"{where} ({e['id']})"
     unknown = set(e) - PART_KEYS
     if unknown:
@@ -241,12 +257,14 @@ def _part(e, base_dir, where, fixed: bool, supports: dict) -> Part:
         raise bad(where, "fixed parts take a pose (xyz + rpy/yaw), not on/xy")
     if not fixed and "support" in e:
         raise bad(where, "only fixed parts are supports")
-    source, v, f = _mesh(e, base_dir, where)
+    source, v, f = _mesh(e, base_dir, where, limits)
     scale = _number(where, "scale", e.get("scale", 1.0))
+    density = _number(where, "density", e.get("density", 0.0))
     if scale <= 0:
         raise bad(where, f"scale must be > 0, got {scale}")
+    _limited(where, L.check_scale_density, scale, density)
     v = v * scale
-    density = _number(where, "density", e.get("density", 0.0))
+    _limited(where, L.check_extent, source, v)
     if "on" in e:
         if {"xyz", "rpy"} & set(e):
             raise bad(where, "on + xy + yaw places an object: no xyz/rpy with it")

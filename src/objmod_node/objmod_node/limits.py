@@ -1,0 +1,117 @@
+"""ObjMod's declared input limits, checked before any work: what a request may ask of the world
+model (issue 14). A request beyond them is refused with a named exception and nothing changes:
+`genom::bad_input` for a malformed value, `objmod::too_large` for a mesh too big to load.
+
+The mesh limits are module parameters (`max_faces`, `max_file_bytes`); the others are declared
+here. A mesh file is refused by its size before it is read, and a binary STL by the triangle
+count of its header, so a huge file costs nothing.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+import struct
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ObjmodError
+
+WORKSPACE = (100.0, 100.0, 10.0)   # m: |x|, |y|, |z| of an object's frame in the world
+MAX_EXTENT = 50.0                  # m: no vertex of an (scaled) object farther from its frame
+BOX_SIZE = (1e-3, 20.0)            # m: each side of a `box:` source
+SCALE = (1e-3, 100.0)              # a mesh's scale factor (0: 1)
+DENSITY = 1e5                      # kg/m^3 at most (osmium is 22,590; 0: the default)
+QUAT_TOL = 1e-3                    # |norm - 1| of an orientation quaternion
+ID = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}")   # object ids: 1-64 of these, no spaces
+MAX_SOURCE = 4096                  # characters of a source (a path) or a scene path
+
+
+@dataclass(frozen=True)
+class Limits:
+    """The mesh limits (module parameters)."""
+
+    max_faces: int = 500_000
+    max_file_bytes: int = 32 << 20     # 32 MiB: a 500k-face binary STL is 25 MB
+
+    @property
+    def max_vertices(self) -> int:
+        return self.max_faces          # a closed mesh has about half as many vertices as faces
+
+
+def bad(detail: str) -> ObjmodError:
+    return ObjmodError("genom::bad_input", detail)
+
+
+def check_id(id: str) -> None:
+    if not id:
+        raise bad("no object id")
+    if not ID.fullmatch(id):
+        raise bad(f"object id {id[:80]!r}: 1 to 64 characters among letters, digits, '_', '.', '-' "
+                  "(not starting with '.' or '-')")
+
+
+def check_text(what: str, text: str) -> None:
+    if len(text) > MAX_SOURCE or "\0" in text:
+        raise bad(f"{what} longer than {MAX_SOURCE} characters or holding a NUL")
+
+
+def check_position(xyz, what: str = "position") -> None:
+    x = np.asarray(xyz, float)
+    if not np.all(np.isfinite(x)) or np.any(np.abs(x) > WORKSPACE):
+        raise bad(f"{what} {x.tolist()} outside the workspace |x|, |y| <= {WORKSPACE[0]:g} m, "
+                  f"|z| <= {WORKSPACE[2]:g} m")
+
+
+def check_pose(pose, what: str = "pose") -> None:
+    """A geometry_msgs Pose: its position in the workspace, its orientation a unit quaternion."""
+    p, q = pose.position, pose.orientation
+    check_position((p.x, p.y, p.z), f"{what} position")
+    quat = [q.x, q.y, q.z, q.w]
+    norm = math.sqrt(math.fsum(float(v) * float(v) for v in quat))
+    if not abs(norm - 1.0) <= QUAT_TOL:
+        raise bad(f"{what} orientation {quat} is not a unit quaternion (norm {norm:.6g}, "
+                  f"must be 1 within {QUAT_TOL:g})")
+
+
+def check_scale_density(scale: float, density: float) -> None:
+    if scale != 0 and not SCALE[0] <= scale <= SCALE[1]:
+        raise bad(f"scale {scale} not in [{SCALE[0]:g}, {SCALE[1]:g}] (0: 1)")
+    if not 0 <= density <= DENSITY:
+        raise bad(f"density {density} not in [0, {DENSITY:g}] kg/m^3 (0: the default)")
+
+
+def check_box(source: str, size) -> None:
+    if len(size) != 3 or not all(BOX_SIZE[0] <= s <= BOX_SIZE[1] for s in size):
+        raise bad(f"{source!r}: a box needs three sizes in [{BOX_SIZE[0]:g}, {BOX_SIZE[1]:g}] m "
+                  "(box:sx,sy,sz)")
+
+
+def too_large(source: str, detail: str) -> ObjmodError:
+    return ObjmodError("objmod::too_large", f"{source!r}: {detail}")
+
+
+def check_file(source: str, path: str, limits: Limits) -> None:
+    """Before reading a mesh file: its size in bytes, and a binary STL's triangle count."""
+    size = os.path.getsize(path)
+    if size > limits.max_file_bytes:
+        raise too_large(source, f"{size} bytes > max_file_bytes {limits.max_file_bytes}")
+    if path.lower().endswith(".stl") and size >= 84:
+        with open(path, "rb") as f:
+            head = f.read(84)
+        (n,) = struct.unpack("<I", head[80:84])
+        if size == 84 + 50 * n and n > limits.max_faces:   # a binary STL: n triangles
+            raise too_large(source, f"{n} triangles > max_faces {limits.max_faces}")
+
+
+def check_counts(source: str, vertices: np.ndarray, faces: np.ndarray, limits: Limits) -> None:
+    if len(faces) > limits.max_faces or len(vertices) > limits.max_vertices:
+        raise too_large(source, f"{len(vertices)} vertices, {len(faces)} triangles > "
+                        f"max_faces {limits.max_faces}")
+
+
+def check_extent(source: str, vertices: np.ndarray) -> None:
+    """Finite coordinates within MAX_EXTENT of the object frame (after scaling)."""
+    if len(vertices) and not np.all(np.abs(vertices) <= MAX_EXTENT):   # False for NaN too
+        raise bad(f"{source!r}: vertices must be finite and within {MAX_EXTENT:g} m of the object frame")
