@@ -86,6 +86,30 @@ def test_bad_goto_is_refused_and_nothing_moves(robot_graph, client, names, posit
     np.testing.assert_allclose(q_now(client), before, atol=1e-12)
 
 
+def test_requests_beyond_the_declared_limits_are_refused_at_once(robot_graph, client):
+    """Speed scales that would never end a motion, arrays of other lengths, overlong trajectories:
+    refused by the validator (genom::bad_input), the robot still."""
+    home(client)
+    before = q_now(client)
+    j1 = before[ROBOT.index["j1"]]
+    long = trajectory(["j1"], [(0.0, [j1]), (4000.0, [j1])])
+    ragged = trajectory(["j1", "j2"], [(1.0, [j1, 0.0])])
+    ragged.points[0].velocities = [0.0]
+    for srv, name, fields in [
+        (Goto, "/qarm/goto", dict(target=JointState(name=["j1"], position=[0.2]), speed_scale=5e-324)),
+        (Goto, "/qarm/goto", dict(target=JointState(name=["j1"], position=[0.2]), speed_scale=1.5)),
+        (Goto, "/qarm/goto", dict(target=JointState(name=["j1"], position=[0.2], velocity=[0.0, 1.0]))),
+        (Goto, "/qarm/move_fingers", dict(target=JointState(name=["finger_a"], position=[0.01]), speed_scale=-1.0)),
+        (Track, "/qarm/track", dict(trajectory=long)),
+        (Track, "/qarm/track", dict(trajectory=ragged)),
+        (TrackPath, "/xarm/track_path", dict(path=trajectory(["j1"], [(0, [0.2])]), speed_scale=5e-324)),
+        (TrackPath, "/xarm/track_path", dict(path=ragged)),
+    ]:
+        reply = client.call(srv, name, timeout=20, **fields)
+        assert (reply.success, reply.exception) == (False, "genom::bad_input"), (name, fields, reply.detail)
+    np.testing.assert_allclose(q_now(client), before, atol=1e-12)
+
+
 def test_bad_trajectories_are_refused(robot_graph, client):
     home(client)
     q = q_now(client)

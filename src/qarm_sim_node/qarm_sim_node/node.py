@@ -4,7 +4,7 @@
       port out sensor_msgs::JointState state;          -- every servo period, simulated clock
       task servo { period: parameter period (default 10 ms) };  -- integrates the motion
       activity goto(in target, in speed_scale) { interrupts goto, track, stop; throws
-               unknown_joint, joint_limit, bad_input };
+               unknown_joint, joint_limit, bad_input };  -- speed_scale 0 (1) or in [0.01, 1]
       activity track(in trajectory) { interrupts goto, track, stop; throws unknown_joint,
                joint_limit, speed_limit, not_time_ordered, nonholonomic, start_mismatch };
       activity stop { interrupts goto, track, stop };  -- decelerate within limits
@@ -13,6 +13,10 @@
 Every activity's stop codel decelerates the joints it drives within their acceleration limits,
 so a new motion, `stop` or `abort_activity` halts the robot smoothly. The `time_scale` parameter
 runs the simulated clock faster than the wall clock; all stamps are simulated time.
+
+A restarted qarm starts where the robot was, not at its start configuration: each new
+configuration is written to a state file (`state_file`, default `$IMAP_RUN_DIR/<instance>.json`
+when `imap up` runs the graph) before it is published, and read at start (state_file.py).
 """
 from __future__ import annotations
 
@@ -29,6 +33,7 @@ from imap_robots import params as P
 from imap_robots.joint_state import UnknownJoint
 
 from . import motion as M
+from .state_file import save_state, saved_state, state_path
 
 SPEED_TOL = 1e-3  # relative tolerance on speed limits for tracked trajectories
 START_TOL = 1e-2  # rad (or m): a trajectory's first point at t = 0 must be where the robot is
@@ -50,7 +55,12 @@ def init(m):
     q[robot.base_idx] = m.params.base_pose
     if len(m.params.initial_arm) == 6:
         q[robot.arm_idx] = m.params.initial_arm
-    ids = SimpleNamespace()
+    ids = SimpleNamespace(state_file=state_path(m))
+    restored = saved_state(robot, ids.state_file) if ids.state_file else None
+    if restored is not None:
+        q = restored
+        m.module.node.get_logger().info(f"restarted where the robot was ({ids.state_file})")
+    ids.saved = None
     ids.robot, ids.q, ids.qd = robot, q, np.zeros_like(q)
     ids.vmax, ids.amax = robot.vmax, robot.amax
     ids.scale = float(m.params.time_scale)
@@ -72,10 +82,27 @@ def servo(c):
         q, qd = run.motion.sample(ids.t - run.t0)
         j = run.motion.joints if run.motion.joints is not None else slice(None)
         ids.q[j], ids.qd[j] = q[j], qd[j]
+    save_state(ids)
     c.write("state", joint_state.to_msg(ids.robot, ids.q, ids.qd, ids.t))
 
 
 # validation (control task) ---------------------------------------------------------------------
+MIN_SPEED_SCALE = 0.01   # a goto's speed_scale is 0 (meaning 1) or in [0.01, 1]: never an endless motion
+MAX_POINTS = 100_000     # points of a tracked trajectory
+MAX_DURATION = 3600.0    # s (simulated) of a tracked trajectory
+
+
+def check_speed_scale(scale: float) -> None:
+    if scale != 0 and not MIN_SPEED_SCALE <= scale <= 1.0:
+        raise BadInput(f"speed_scale {scale} not in [{MIN_SPEED_SCALE:g}, 1] (0: 1)")
+
+
+def _same_length(what: str, names, values) -> None:
+    """An optional array of a request: empty, or one value per joint name."""
+    if len(values) not in (0, len(names)):
+        raise BadInput(f"{what}: {len(values)} values for {len(names)} joint names (give none or one each)")
+
+
 def _target(c, names, positions):
     robot = c.ids.robot
     try:
@@ -92,11 +119,15 @@ def _target(c, names, positions):
 
 
 def check_goto(c):
-    if not 0.0 <= c.req.speed_scale <= 1.0:
-        raise BadInput(f"speed_scale {c.req.speed_scale} not in [0, 1]")
-    if not c.req.target.name:
+    """Speed scale, names known and not repeated, one position each (velocity and effort of the
+    target are not read: empty or one each), within the joint limits."""
+    check_speed_scale(c.req.speed_scale)
+    target = c.req.target
+    if not target.name:
         raise BadInput("empty target")
-    _target(c, c.req.target.name, c.req.target.position)
+    _same_length("target velocity", target.name, target.velocity)
+    _same_length("target effort", target.name, target.effort)
+    _target(c, target.name, target.position)
 
 
 def check_fingers(c):
@@ -106,12 +137,25 @@ def check_fingers(c):
         raise GenomError("qarm::unknown_joint", f"move_fingers moves fingers only, not {sorted(arm)}")
 
 
+def _times(points) -> np.ndarray:
+    bad = [k for k, p in enumerate(points) if not 0 <= p.time_from_start.nanosec < 10**9]
+    if bad:
+        raise BadInput(f"point {bad[0]}: time_from_start.nanosec must be in [0, 1e9)")
+    times = np.array([p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in points])
+    if times[-1] > MAX_DURATION:
+        raise BadInput(f"the trajectory lasts {times[-1]:.6g} s > {MAX_DURATION:g} s")
+    return times
+
+
 def check_track(c):
     traj = c.req.trajectory
-    if not traj.points:
-        raise BadInput("empty trajectory")
+    if not traj.points or len(traj.points) > MAX_POINTS:
+        raise BadInput(f"{len(traj.points)} trajectory points (1 to {MAX_POINTS})")
     idx, _ = _target(c, traj.joint_names, traj.points[0].positions)
-    times = np.array([p.time_from_start.sec + p.time_from_start.nanosec * 1e-9 for p in traj.points])
+    for k, p in enumerate(traj.points):
+        for what in ("velocities", "accelerations", "effort"):
+            _same_length(f"point {k} {what}", traj.joint_names, getattr(p, what))
+    times = _times(traj.points)
     if times[0] < 0 or np.any(np.diff(times) <= 0):
         raise GenomError("qarm::not_time_ordered", f"times must increase strictly from >= 0: {times[:8]}")
     pos = np.array([_target(c, traj.joint_names, p.positions)[1] for p in traj.points])
@@ -128,8 +172,6 @@ def check_track(c):
         pos = np.vstack([q_now, pos])
     speed = np.abs(np.diff(pos, axis=0)) / np.diff(times)[:, None]
     given = np.array([p.velocities for p in traj.points if len(p.velocities)])
-    if len(given) and given.shape[1] != len(idx):
-        raise BadInput("velocities must have one value per joint name")
     vmax = ids.vmax[idx] * (1 + SPEED_TOL) + 1e-9
     for label, v in (("between points", speed), ("given", np.abs(given) if len(given) else None)):
         if v is not None and np.any(v > vmax):
@@ -253,7 +295,7 @@ MOTIONS = ["goto", "track", "stop"]
 component = Component(
     name="qarm",
     parameters={"end_effector": "gripper3", "period": 0.01, "time_scale": 1.0,
-                "base_pose": [0.0, 0.0, 0.0], "initial_arm": [0.0]},
+                "base_pose": [0.0, 0.0, 0.0], "initial_arm": [0.0], "state_file": ""},
     init=init,
     posters=[Poster("state", JointState)],
     tasks=[Task("servo", period=0.01, permanent=servo, period_parameter="period")],

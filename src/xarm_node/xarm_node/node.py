@@ -25,6 +25,8 @@ from imap_robots.joint_state import UnknownJoint
 from .planner import plan
 
 START_TOL = 1e-3  # rad: a path starting farther from the robot gets the robot's pose prepended
+MIN_SPEED_SCALE = 0.01   # slower would time a trajectory without end
+MAX_POINTS = 10_000      # configurations of a path
 
 
 def init(m):
@@ -35,11 +37,14 @@ def init(m):
 
 
 def check(c):
+    """An untimed path (positions only) of known, distinct joints within their limits, at a
+    speed scale of 0 (meaning 1) or in [MIN_SPEED_SCALE, 1]."""
     path, robot = c.req.path, c.ids.robot
-    if not 0.0 <= c.req.speed_scale <= 1.0:
-        raise BadInput(f"speed_scale {c.req.speed_scale} not in [0, 1]")
-    if not path.points:
-        raise BadInput("empty path")
+    scale = c.req.speed_scale
+    if scale != 0 and not MIN_SPEED_SCALE <= scale <= 1.0:
+        raise BadInput(f"speed_scale {scale} not in [{MIN_SPEED_SCALE:g}, 1] (0: 1)")
+    if not path.points or len(path.points) > MAX_POINTS:
+        raise BadInput(f"{len(path.points)} path points (1 to {MAX_POINTS})")
     try:
         idx = joint_state.indices(robot, list(path.joint_names))
     except UnknownJoint as e:
@@ -47,6 +52,8 @@ def check(c):
     for k, p in enumerate(path.points):
         if len(p.positions) != len(idx):
             raise BadInput(f"point {k}: {len(p.positions)} positions for {len(idx)} joints")
+        if len(p.velocities) or len(p.accelerations) or len(p.effort):
+            raise BadInput(f"point {k}: a path has positions only (xarm times it)")
         bad = joint_state.limit_violations(robot, idx, p.positions)
         if bad:
             raise GenomError("xarm::joint_limit", f"point {k}: {bad}")
