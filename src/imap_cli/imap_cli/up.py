@@ -1,19 +1,29 @@
 """`imap up [GRAPH]`: start the graph's modules (separate processes, or one executor), wait until
-each answers, and shut them all down cleanly on Ctrl-C (the project's stand-in for ros2 launch).
+each answers, supervise them, and shut them all down cleanly on Ctrl-C (the project's stand-in
+for ros2 launch).
 
 A graph file (YAML) maps instance names to modules:
 
+    respawn: true          # defaults for every module (as ros2 launch's respawn, respawn_delay)
+    respawn_delay: 1.0     # s before a dead module is started again
+    respawn_limit: 5       # restarts of one module at most, then it stays dead
     modules:
       demo: {package: genom, executable: genom_demo, component: "genom.demo:component",
-             parameters: {}}
+             parameters: {}, respawn: false}   # a module may override each default
+
+A module that dies (a non-zero exit: a crash, kill -9) is restarted; the others keep running. A
+module that exits cleanly (its kill request) is not. The modules share a run directory
+(IMAP_RUN_DIR, removed at the end) where one may keep its state across a restart (qarm does).
 """
 from __future__ import annotations
 
 import importlib
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 import rclpy
@@ -28,16 +38,27 @@ from .graph import POLL, cli_node
 DEFAULT_GRAPH = os.path.join(os.environ.get("IMAP_ROOT", "."), "graphs", "imap.yaml")
 
 
+RESPAWN = {"respawn": True, "respawn_delay": 1.0, "respawn_limit": 5}
+
+
 def load_graph(path: str) -> dict[str, dict]:
+    """The graph's modules, each with its respawn options (the graph's defaults filled in)."""
     with open(path) as f:
         graph = yaml.safe_load(f) or {}
     mods = graph.get("modules") or {}
     if not isinstance(mods, dict) or not mods:
         raise ValueError(f"{path}: no modules")
+    defaults = {k: graph.get(k, v) for k, v in RESPAWN.items()}
     for name, spec in mods.items():
         missing = {"package", "executable", "component"} - set(spec or {})
         if missing:
             raise ValueError(f"{path}: module {name} lacks {sorted(missing)}")
+        for key, value in defaults.items():
+            spec.setdefault(key, value)
+        if not isinstance(spec["respawn"], bool) or not float(spec["respawn_delay"]) >= 0 \
+                or not isinstance(spec["respawn_limit"], int) or spec["respawn_limit"] < 0:
+            raise ValueError(f"{path}: module {name}: respawn is true/false, respawn_delay s >= 0, "
+                             "respawn_limit an integer >= 0")
     return mods
 
 
@@ -91,8 +112,49 @@ def stop_processes(procs: dict[str, subprocess.Popen], grace: float = 5.0) -> No
             p.wait()
 
 
+class Supervisor:
+    """The graph's module processes: started, restarted when they die (within their limits)."""
+
+    def __init__(self, mods: dict, env: dict):
+        self.mods, self.env = mods, env
+        self.procs: dict[str, subprocess.Popen] = {}
+        self.restarts = {n: 0 for n in mods}
+        self.due: dict[str, float] = {}     # name -> monotonic time of its restart
+
+    def start(self, name: str) -> None:
+        spec = self.mods[name]
+        self.procs[name] = subprocess.Popen([executable(spec)] + ros_args(name, spec), env=self.env)
+
+    def check(self) -> None:
+        """Schedule the restart of the modules that died; restart those whose delay is over."""
+        now = time.monotonic()
+        for name, p in self.procs.items():
+            if p.returncode is None and p.poll() is not None and p.returncode != 0 and name not in self.due:
+                spec = self.mods[name]
+                if spec["respawn"] and self.restarts[name] < spec["respawn_limit"]:
+                    self.due[name] = now + float(spec["respawn_delay"])
+                    print(f"imap up: /{name} died ({p.returncode}); restarting in "
+                          f"{float(spec['respawn_delay']):g} s", file=sys.stderr, flush=True)
+                else:
+                    print(f"imap up: /{name} died ({p.returncode}); not restarted (respawn "
+                          f"{spec['respawn']}, {self.restarts[name]} restarts); the others go on",
+                          file=sys.stderr, flush=True)
+                    self.due[name] = float("inf")
+        for name, when in list(self.due.items()):
+            if when <= now:
+                del self.due[name]
+                self.restarts[name] += 1
+                self.start(name)
+                print(f"imap up: restarted /{name} (pid {self.procs[name].pid}, restart "
+                      f"{self.restarts[name]})", flush=True)
+
+    def all_ended(self) -> bool:
+        """Every module exited and none will be restarted."""
+        return all(p.poll() is not None for p in self.procs.values()) and \
+            all(t == float("inf") for t in self.due.values())
+
+
 def run_processes(mods: dict, timeout: float) -> int:
-    procs: dict[str, subprocess.Popen] = {}
     stopping = {"now": False}
 
     def on_signal(signum, frame):
@@ -100,10 +162,12 @@ def run_processes(mods: dict, timeout: float) -> int:
 
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
+    run_dir = tempfile.mkdtemp(prefix="imap-run-")
+    sup = Supervisor(mods, dict(os.environ, IMAP_RUN_DIR=run_dir))
     try:
-        for name, spec in mods.items():
-            cmd = [executable(spec)] + ros_args(name, spec)
-            procs[name] = subprocess.Popen(cmd)
+        for name in mods:
+            sup.start(name)
+        procs = sup.procs
         late = wait_ready(list(mods), timeout,
                           alive=lambda: not stopping["now"] and all(p.poll() is None for p in procs.values()))
         dead = [n for n, p in procs.items() if p.poll() is not None]
@@ -114,17 +178,14 @@ def run_processes(mods: dict, timeout: float) -> int:
         print(f"imap up: ready: {', '.join(f'/{n} (pid {p.pid})' for n, p in procs.items())}",
               flush=True)
         while not stopping["now"]:
-            ended = {n: p.returncode for n, p in procs.items() if p.poll() is not None}
-            if len(ended) == len(procs):
-                return 0  # every module was killed through its kill request
-            failed = {n: rc for n, rc in ended.items() if rc != 0}
-            if failed:
-                print(f"imap up: module(s) died: {failed}; stopping the graph", file=sys.stderr)
-                return 1
+            sup.check()
+            if sup.all_ended():   # every module killed through its kill request, or dead for good
+                return 0 if all(p.returncode == 0 for p in procs.values()) else 1
             time.sleep(0.1)
         return 0
     finally:
-        stop_processes(procs)
+        stop_processes(sup.procs)
+        shutil.rmtree(run_dir, ignore_errors=True)
         if rclpy.ok():
             rclpy.try_shutdown()
 
