@@ -12,9 +12,11 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from genom.msgconv import import_type
 from helpers import Graph
+from imap_cli import baginfo
 from imap_interfaces.srv import SetValue, Wait
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+BURST = 200   # requests in a row, then the recorder is stopped at once
 
 
 def decode(schema, data):
@@ -75,8 +77,9 @@ def test_record_a_demo_run_with_posters_requests_replies_and_qos(client, tmp_pat
                          "/demo/set_value/_service_event")
             assert client.call(Wait, "/demo/wait", duration=0.2).success
             assert client.call(SetValue, "/demo/set_value", value=2.5).success
-            time.sleep(0.5)
-        finally:
+            for i in range(BURST):   # back to back (the services' queues hold 10 requests)
+                assert client.call(SetValue, "/demo/set_value", value=float(i % 100)).success
+        finally:   # stopped at once: the recorder drains what is on its way before closing
             assert rec.stop() == 0, "".join(rec.lines)
 
     with open(path, "rb") as f:
@@ -105,16 +108,44 @@ def test_record_a_demo_run_with_posters_requests_replies_and_qos(client, tmp_pat
     assert waits[0].request[0].duration == 0.2 and waits[1].response[0].success
     sets = [e for t, e in events if t == "/demo/set_value/_service_event"]
     assert sets[1].response[0].value == 2.5
+    calls = {}   # every request its pair of events: received, then its reply sent
+    for t, e in events:
+        calls.setdefault((t, bytes(e.info.client_gid), e.info.sequence_number), []).append(e.info.event_type)
+    assert len(calls) == BURST + 2 and all(types == [1, 2] for types in calls.values()), calls
+    assert baginfo.unpaired_requests(path) == {}
     bag = yaml.safe_load(meta["rosbag2"]["serialized_metadata"])
     assert bag["version"] == 8 and bag["storage_identifier"] == "mcap"
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in bag["topics_with_message_count"]}
     assert counts["/demo/wait/_service_event"] == 2 and bag["message_count"] == sum(counts.values())
+    assert yaml.safe_load(bag["custom_data"]["imap.dropped_messages"]) == {}   # no gap in DDS sequences
 
     info = subprocess.run(["imap", "bag", "info", path], capture_output=True, text=True, timeout=30)
     assert info.returncode == 0, info.stderr
     lines = {line.split()[0]: line.split()[1:] for line in info.stdout.splitlines() if line.startswith("  /")}
     assert lines["/demo/wait/_service_event"] == ["imap_interfaces/srv/Wait_Event", "2"]
     assert lines["/demo/value"][0] == "std_msgs/msg/Float64" and "Duration:" in info.stdout
+    assert "Dropped:     0\n" in info.stdout and "Unpaired requests: 0\n" in info.stdout
+
+
+def test_bag_info_reports_dropped_messages_and_unpaired_requests(tmp_path):
+    """What the recorder counted as lost, and a request whose reply is not in the bag."""
+    from rclpy.qos import QoSProfile
+
+    from imap_cli import bagfile
+
+    path = str(tmp_path / "lossy.mcap")
+    bag = bagfile.BagWriter(path)
+    bag.add_topic("/demo/wait/_service_event", "imap_interfaces/srv/Wait_Event", bagfile.qos_yaml([QoSProfile(depth=10)]))
+    for seq, kind in ((1, 1), (1, 2), (2, 1)):          # request 2 received, its reply never recorded
+        ev = Wait.Event()
+        ev.info.event_type, ev.info.sequence_number = kind, seq
+        bag.write("/demo/wait/_service_event", serialize_message(ev), seq * 10**9 + kind)
+    bag.custom_data["imap.dropped_messages"] = "{/qarm/state: 3}"
+    bag.close()
+    assert baginfo.unpaired_requests(path) == {"/demo/wait/_service_event": {"unanswered": 1, "no_request": 0}}
+    info = subprocess.run(["imap", "bag", "info", path], capture_output=True, text=True, timeout=30)
+    assert "Dropped:     3\n    /qarm/state  3" in info.stdout, info.stdout
+    assert "Unpaired requests: 1\n    /demo/wait/_service_event  unanswered 1" in info.stdout
 
 
 def test_messages_recorded_with_other_definitions_are_skipped_not_misread(tmp_path, capsys):

@@ -48,6 +48,7 @@ class BagWriter:
         self._mcap.start(profile="ros2", library="imap record (rosbag2 mcap layout)")
         self._schemas: dict[str, int] = {}
         self.topics: dict[str, dict] = {}   # name -> {channel, type, qos, hash, count}
+        self.custom_data: dict[str, str] = {}
         self.start_ns = self.end_ns = None
 
     def add_topic(self, name: str, type_name: str, qos: str, type_hash: str = "") -> None:
@@ -87,7 +88,7 @@ class BagWriter:
             "relative_file_paths": [name],
             "files": [{"path": name, "starting_time": {"nanoseconds_since_epoch": start},
                        "duration": {"nanoseconds": duration}, "message_count": count}],
-            "custom_data": {}, "ros_distro": os.environ.get("ROS_DISTRO", "jazzy"),
+            "custom_data": dict(self.custom_data), "ros_distro": os.environ.get("ROS_DISTRO", "jazzy"),
         }
 
     def close(self) -> None:
