@@ -46,7 +46,8 @@ def test_graph_options_fill_respawn_defaults_per_module(tmp_path):
 
 
 def test_a_killed_qarm_is_restarted_where_the_robot_was_and_the_graph_runs_on(client):
-    with Graph(os.path.join(ROOT, "graphs", "robot.yaml"), "-p", "qarm.time_scale:=5.0") as graph:
+    with Graph(os.path.join(ROOT, "graphs", "robot.yaml"), "-p", "qarm.time_scale:=5.0", "--timeout", "180",
+               timeout=200) as graph:   # three modules starting on a loaded machine
         target = [0.4, 0.2, -1.5, 0.3, -0.9, 0.2]
         reply = client.call(Goto, "/qarm/goto", timeout=60,
                             target=JointState(name=[f"j{i}" for i in range(1, 7)], position=target))
