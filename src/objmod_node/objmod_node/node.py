@@ -6,9 +6,9 @@ as a GenoM module. gP, fingm, qarm and IMAP read its poster; nobody else holds w
       port out imap_interfaces::Objects objects;      -- every model, pose, mass properties
       task follow { period: follow_period (0.1 s) };  -- attached objects follow the tool
       control load_object(in id, source, pose, scale, density, fixed) { throws unreadable_mesh,
-                          empty_mesh, no_volume, not_watertight, too_large, fixed, attached };
+                          empty_mesh, no_volume, not_watertight, attached };
       control load_scene(in path) { throws unreadable_scene, bad_scene, <mesh exceptions>, attached };
-      control set_object_pose(in id, pose) { throws unknown_object, fixed, attached };
+      control set_object_pose(in id, pose) { throws unknown_object, attached };
       control attach(in id) { throws unknown_object, fixed, attached, no_robot_state };
       control detach(in id, set_pose, pose) { throws unknown_object, not_attached };
 

@@ -4,7 +4,7 @@
       port out sensor_msgs::JointState state;          -- every servo period, simulated clock
       task servo { period: parameter period (default 10 ms) };  -- integrates the motion
       activity goto(in target, in speed_scale) { interrupts goto, track, stop; throws
-               unknown_joint, joint_limit, bad_input };  -- speed_scale 0 (1) or in [0.01, 1]
+               unknown_joint, joint_limit, bad_input };
       activity track(in trajectory) { interrupts goto, track, stop; throws unknown_joint,
                joint_limit, speed_limit, not_time_ordered, nonholonomic, start_mismatch };
       activity stop { interrupts goto, track, stop };  -- decelerate within limits
