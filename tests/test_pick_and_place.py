@@ -14,10 +14,21 @@ from mcap_ros2.decoder import DecoderFactory
 from rclpy.serialization import deserialize_message
 
 from helpers import Graph
+from imap_node.fsm import PICK_AND_PLACE
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-OPERATOR_STATES = ["placements", "grasps", "compatibility", "transit", "approach", "close", "attach",
-                   "transfer", "carry", "open", "detach", "retreat", "leave"]
+
+
+def _success_path(rows, state="placements"):
+    """The states of the machine when every flag is true."""
+    table, path = {r.state: r for r in rows}, []
+    while state in table:
+        path.append(state)
+        state = table[state].on_true
+    return path
+
+
+OPERATOR_STATES = _success_path(PICK_AND_PLACE)
 
 
 @pytest.fixture(scope="module")
@@ -147,12 +158,17 @@ def test_aborting_the_task_while_the_robot_moves_stops_the_robot(client):
 def test_imap_fsm_prints_the_machine_table():
     out = subprocess.run(["imap", "fsm", "pick_and_place"], capture_output=True, text=True, timeout=30)
     assert out.returncode == 0
-    from imap_node.fsm import PICK_AND_PLACE
-
-    rows = [line.split() for line in out.stdout.splitlines()[3:]]
+    lines = out.stdout.splitlines()
+    rows = [line.split() for line in lines[3:lines.index("")]]
     assert [(r[0], r[1], r[2]) for r in rows] == [(r.state, r.operator, r.request.split()[0]) for r in PICK_AND_PLACE]
+    assert OPERATOR_STATES[0] == "placements" and OPERATOR_STATES[-1] == "leave" and len(OPERATOR_STATES) == 13
     names = {r.state for r in PICK_AND_PLACE}
-    assert all(r.on_true in names | {"done"} or r.on_true.startswith("!") for r in PICK_AND_PLACE)
-    assert all(r.on_false in names or r.on_false.startswith("!") for r in PICK_AND_PLACE)
+    ends = {"done", "failed"}
+    assert all(r.on_true in names | ends or r.on_true.startswith("!") for r in PICK_AND_PLACE)
+    assert all(r.on_false in names | ends or r.on_false.startswith("!") for r in PICK_AND_PLACE)
+    assert all(r.client or r.operator == "choose" for r in PICK_AND_PLACE)   # every call names its client
+    # a failure after the attach takes the recovery branch, which ends with the task's first failure
+    after = OPERATOR_STATES[OPERATOR_STATES.index("attach") + 1:OPERATOR_STATES.index("open")]
+    assert all(r.on_false == "put_back" and r.fails for r in PICK_AND_PLACE if r.state in after)
     bad = subprocess.run(["imap", "fsm", "juggle"], capture_output=True, text=True, timeout=30)
     assert bad.returncode == 2 and "pick_and_place" in bad.stderr

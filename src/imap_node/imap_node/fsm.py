@@ -1,55 +1,31 @@
-"""The IMAP controller's state machines as tables (thesis 2.3, Fig. 2.3; Table 2.1).
+"""The IMAP controller's machines as tables of stages (thesis 2.3, Fig. 2.3; Table 2.1).
 
-A row: state, the operator it calls (Table 2.1, or an execution module), the request, and the
-next state on the operator's flag (the reply's `success`) true or false. `done` ends the task
-with success; a state name starting with `!` ends it with that exception.
+A row (stages.Row): state, the operator it calls (Table 2.1, an execution module, or `choose`), its
+request, and the next state on the operator's flag (the reply's `success`) true or false; each row
+also builds its request from the task's data and takes what it needs from the reply. `done` ends
+the task with success; `!name` ends it with that exception; `failed` with the task's first failure.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-
-@dataclass(frozen=True)
-class Row:
-    state: str
-    operator: str
-    request: str
-    on_true: str
-    on_false: str
-
-
-PICK_AND_PLACE = (
-    Row("placements", "SP_op", "/gp/stable_placements", "grasps", "!imap::no_placement"),
-    Row("grasps", "SG_op", "/gp/plan_grasp_set (OD_op: on its parts if none whole)", "compatibility",
-        "!imap::no_grasp"),
-    Row("compatibility", "CT_op", "/gp/check_compatibility", "transit", "next_grasp"),
-    Row("next_grasp", "choose", "(next ranked grasp)", "compatibility", "!imap::needs_regrasp"),
-    Row("transit", "PP_op", "/gp/plan_path", "approach", "next_grasp"),
-    Row("approach", "xarm", "/xarm/track_path", "close", "!imap::execution_failed"),
-    Row("close", "fingm", "/fingm/close", "attach", "!imap::grasp_failed"),
-    Row("attach", "ObjMod", "/objmod/attach", "transfer", "!imap::world_model"),
-    Row("transfer", "PP_op", "/gp/plan_path", "carry", "!imap::no_path"),
-    Row("carry", "xarm", "/xarm/track_path", "open", "!imap::execution_failed"),
-    Row("open", "fingm", "/fingm/open", "detach", "!imap::execution_failed"),
-    Row("detach", "ObjMod", "/objmod/detach", "retreat", "!imap::world_model"),
-    Row("retreat", "PP_op", "/gp/plan_path", "leave", "!imap::no_path"),
-    Row("leave", "xarm", "/xarm/track_path", "done", "!imap::execution_failed"),
-)
+from .pick_and_place import PICK_AND_PLACE
+from .stages import failure_name
 
 MACHINES = {"pick_and_place": PICK_AND_PLACE}
+NOTES = {"pick_and_place": (
+    "start at 'placements' (or 'grasps' given a target pose). A module lost or late, or an abort: 'halt'",
+    "('halt_held' holding the object). 'failed': the first failure, and where the object is.")}
 
 
-def table(rows) -> dict[str, Row]:
-    return {r.state: r for r in rows}
+def _false(r) -> str:
+    name = failure_name(r)
+    return f"{r.on_false} ({name})" if name and not r.on_false.startswith("!") else r.on_false
 
 
 def render(name: str) -> str:
     rows = MACHINES[name]
-    w = [max([len(h)] + [len(getattr(r, f)) for r in rows])
-         for f, h in (("state", "state"), ("operator", "operator"), ("request", "request"), ("on_true", "flag true"))]
-    head = f"{'state':<{w[0]}}  {'operator':<{w[1]}}  {'request':<{w[2]}}  {'flag true':<{w[3]}}  flag false"
-    lines = [f"{name} (thesis Fig. 2.3): start at {rows[0].state!r} (or 'grasps' given a target pose)",
-             head, "-" * len(head)]
-    lines += [f"{r.state:<{w[0]}}  {r.operator:<{w[1]}}  {r.request:<{w[2]}}  {r.on_true:<{w[3]}}  {r.on_false}"
-              for r in rows]
-    return "\n".join(lines)
+    cols = [(r.state, r.operator, r.request, r.on_true, _false(r)) for r in rows]
+    head = ("state", "operator", "request", "flag true", "flag false")
+    w = [max(len(c[i]) for c in cols + [head]) for i in range(4)]
+    line = "  ".join(f"{{:<{n}}}" for n in w) + "  {}"
+    lines = [f"{name} (thesis Fig. 2.3)", line.format(*head), "-" * (sum(w) + 8 + len(head[4]))]
+    return "\n".join(lines + [line.format(*c) for c in cols] + [""] + list(NOTES[name]))

@@ -1,0 +1,240 @@
+"""The pick-and-place machine (thesis 2.3, Fig. 2.3) as a table of stages, and the task's data.
+
+Each row's request is built from the task's data (`Task`) and its reply's useful part written back
+into it. A failure after the object is attached takes the recovery branch (`put_back...`, issue 12):
+the object is placed on a stable placement of the nearest support the arm can reach, or at its start
+pose, released and left; the task then ends with its first failure and says where the object is.
+"""
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+
+import numpy as np
+from geometry_msgs.msg import Pose
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+
+from imap_interfaces.msg import Grasp, Objects
+from imap_interfaces.srv import (Attach, CheckCompatibility, Close, Detach, Open, PlanGraspSet, PlanPath,
+                                 StablePlacements, Stop, TrackPath)
+from imap_robots.mesh_msg import matrix_pose, pose_matrix
+
+from .stages import Row
+
+APPROACH = 0.08        # m: pre-grasp distance along the tool's Z
+RETREAT = 0.08
+GRASP_SET = 10         # grasps asked of SG_op
+INTENSITY = 0.5        # fingm squeeze
+HOME_ARM = (0.0, 0.5, -2.0, 0.0, -1.0, 0.0)   # the folded arm (imap_robots Robot.neutral)
+# deadlines (s): planning gets its time budget and a margin (a loaded machine); the rest a few seconds
+GRASP_BUDGET, PATH_BUDGET, PLAN_MARGIN = 60.0, 5.0, 30.0
+CHECK, HAND, WORLD, TIMING, HALT = 30.0, 30.0, 10.0, 30.0, 15.0
+
+
+@dataclass
+class Task:
+    """A pick-and-place's data: the request, then what each operator returned."""
+
+    object_id: str
+    end_effector: str
+    seed: int
+    support_id: str
+    target: Pose                       # the goal pose: the request's, or SP_op's placement chosen
+    start: Pose                        # the object's pose when the task began (ObjMod)
+    world: Objects = field(default_factory=Objects)   # /objmod/objects, refreshed every period
+    grasps: list[Grasp] = field(default_factory=list)   # SG_op's ranked set
+    k: int = 0                         # the grasp tried
+    placing: JointState | None = None  # CT_op: the robot holding the object at the target
+    path: JointTrajectory | None = None   # the last PP_op path, executed by the next xarm row
+    attached: bool = False             # the object was attached (a failure then says where it is)
+    failure: tuple[str, str] | None = None   # the first failure (exception, detail)
+    tried: list[str] = field(default_factory=list)   # put back: the supports tried
+    spots: list[Pose] = field(default_factory=list)  # put back: placements to try, in order
+    j: int = 0                         # put back: the placement tried
+    put_on: str = ""                   # put back: where it goes
+
+    def obj(self):
+        return next(o for o in self.world.objects if o.id == self.object_id)
+
+    def whereabouts(self) -> str:
+        """Where the object is now (ObjMod), after a failure."""
+        o, p = self.obj(), self.obj().pose.position
+        if o.attached:
+            return f"{self.object_id} is held by the {self.end_effector} (attached in ObjMod)"
+        on = f" on {self.put_on}" if self.put_on else ""
+        return f"{self.object_id} rests{on} at ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}), released"
+
+
+# requests and what the replies give ------------------------------------------------------------------
+def _yaw(pose) -> float:
+    q = pose.orientation
+    return float(np.arctan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))) if q.w or q.z else 0.0
+
+
+def _turn(p, q) -> float:
+    """The rotation angle between two poses' orientations."""
+    a, b = p.orientation, q.orientation
+    return 2 * np.arccos(min(1.0, abs(a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w)))
+
+
+def _arm_and_base(config: JointState) -> JointState:
+    """A configuration without its finger joints (the fingers stay as they are: fingm moves them)."""
+    keep = [(n, p) for n, p in zip(config.name, config.position) if not n.startswith(("finger", "bh_"))]
+    return JointState(name=[n for n, _ in keep], position=[p for _, p in keep])
+
+
+def _placed(t, reply):   # thesis 2.3: placed as it was picked, when it can be
+    t.target = min(reply.placements, key=lambda p: _turn(p.pose, t.start)).pose
+
+
+def _next_grasp(t):
+    t.k += 1
+    if t.k < len(t.grasps):
+        return True, f"grasp {t.k + 1} of {len(t.grasps)}"
+    return False, f"none of the {len(t.grasps)} grasps is compatible with the target and reachable by a path"
+
+
+def _path(t, reply):
+    t.path = reply.path
+
+
+def _plan(t, **fields):
+    return PlanPath.Request(end_effector=t.end_effector, seed=t.seed, time_budget=PATH_BUDGET, **fields)
+
+
+def _home(t):
+    return _plan(t, goal=JointState(name=[f"j{i}" for i in range(1, 7)], position=list(HOME_ARM)), depart=RETREAT)
+
+
+def _track(t):
+    return TrackPath.Request(path=t.path, joint_space=True)
+
+
+# put back (issue 12): the nearest support not tried, then the start pose ----------------------------
+def _nearest_support(t):
+    p = t.obj().pose.position
+    left = [o for o in t.world.objects if o.support and o.id not in t.tried]
+    if not left:
+        return False, f"no support left to put {t.object_id} on (tried {', '.join(t.tried) or 'none'})"
+    best = min(left, key=lambda o: np.hypot(o.pose.position.x - p.x, o.pose.position.y - p.y))
+    t.tried.append(best.id)
+    return True, f"{best.id}, the nearest support not tried"
+
+
+def _spots(t, reply):
+    t.spots, t.j, t.put_on = [p.pose for p in reply.placements], 0, t.tried[-1]
+
+
+def _start_pose(t):
+    if "its start pose" in t.tried:
+        return False, f"{t.object_id} could not be put down anywhere"
+    t.tried.append("its start pose")
+    t.spots, t.j, t.put_on = [t.start], 0, "its start pose"
+    return True, "the pose it was picked at"
+
+
+def _next_spot(t):
+    t.j += 1
+    return (True, f"placement {t.j + 1} of {len(t.spots)}") if t.j < len(t.spots) else \
+        (False, f"no placement on {t.put_on} is reachable")
+
+
+def _held_grasp(t) -> Grasp:
+    """The grasp as it is now: the tool frame from ObjMod's object-in-tool offset (the object moved)."""
+    o, g = t.obj(), copy.deepcopy(t.grasps[t.k])
+    g.grasp_frame = matrix_pose(pose_matrix(o.pose) @ np.linalg.inv(pose_matrix(o.pose_in_tool)))
+    return g
+
+
+def _check_spot(t):
+    return CheckCompatibility.Request(object_id=t.object_id, grasp=_held_grasp(t), target=t.spots[t.j], seed=t.seed)
+
+
+def _put_back_placements(t):
+    p, o = t.obj().pose.position, t.obj()
+    return StablePlacements.Request(object_id=t.object_id, support_id=t.tried[-1], near=p, yaw=_yaw(o.pose),
+                                    max_placements=5)
+
+
+def _placing(t, reply):
+    t.placing = reply.configuration
+
+
+def _transfer(t):
+    return _plan(t, goal=_arm_and_base(t.placing), holding=t.object_id)
+
+
+def _planned(budget):
+    return lambda t: budget + PLAN_MARGIN
+
+
+def _fixed(seconds):
+    return lambda t: seconds
+
+
+PICK_AND_PLACE = (
+    Row("placements", "SP_op", "/gp/stable_placements", "grasps", "!imap::no_placement", "SP_op",
+        build=lambda t: StablePlacements.Request(object_id=t.object_id, support_id=t.support_id,
+                                                 near=t.target.position, yaw=_yaw(t.target), max_placements=5),
+        take=_placed, deadline=_fixed(CHECK)),
+    Row("grasps", "SG_op", "/gp/plan_grasp_set (OD_op: on its parts if none whole)", "compatibility",
+        "!imap::no_grasp", "SG_op",   # OD_op within SG_op: its components when the whole gives none (Alg. 15)
+        build=lambda t: PlanGraspSet.Request(object_id=t.object_id, end_effector=t.end_effector, seed=t.seed,
+                                             max_grasps=GRASP_SET, decomposition="inertial_axes",
+                                             time_budget=GRASP_BUDGET),
+        take=lambda t, r: setattr(t, "grasps", list(r.grasps)), deadline=_planned(GRASP_BUDGET)),
+    Row("compatibility", "CT_op", "/gp/check_compatibility", "transit", "next_grasp", "CT_op",
+        build=lambda t: CheckCompatibility.Request(object_id=t.object_id, grasp=t.grasps[t.k], target=t.target,
+                                                   seed=t.seed),
+        take=_placing, deadline=_fixed(CHECK)),
+    Row("next_grasp", "choose", "(next ranked grasp)", "compatibility", "!imap::needs_regrasp", build=_next_grasp),
+    Row("transit", "PP_op", "/gp/plan_path", "approach", "next_grasp", "PP_op",   # fingers: pre-shape
+        build=lambda t: _plan(t, goal=t.grasps[t.k].configuration, approach=APPROACH),
+        take=_path, deadline=_planned(PATH_BUDGET)),
+    Row("approach", "xarm", "/xarm/track_path", "close", "!imap::execution_failed", "xarm", build=_track,
+        deadline=_fixed(TIMING)),
+    Row("close", "fingm", "/fingm/close", "attach", "!imap::grasp_failed", "close",
+        build=lambda t: Close.Request(object_id=t.object_id, intensity=INTENSITY), deadline=_fixed(HAND)),
+    Row("attach", "ObjMod", "/objmod/attach", "transfer", "!imap::world_model", "attach",
+        build=lambda t: Attach.Request(id=t.object_id), take=lambda t, r: setattr(t, "attached", True),
+        deadline=_fixed(WORLD)),
+    Row("transfer", "PP_op", "/gp/plan_path", "carry", "put_back", "PP_op", build=_transfer, take=_path,
+        deadline=_planned(PATH_BUDGET), fails="imap::no_path"),
+    Row("carry", "xarm", "/xarm/track_path", "open", "put_back", "xarm", build=_track, deadline=_fixed(TIMING),
+        fails="imap::execution_failed"),
+    Row("open", "fingm", "/fingm/open", "detach", "!imap::execution_failed", "open", build=lambda t: Open.Request(),
+        deadline=_fixed(HAND)),
+    Row("detach", "ObjMod", "/objmod/detach", "retreat", "!imap::world_model", "detach",   # where the hand let go
+        build=lambda t: Detach.Request(id=t.object_id), deadline=_fixed(WORLD)),
+    Row("retreat", "PP_op", "/gp/plan_path", "leave", "!imap::no_path", "PP_op", build=_home, take=_path,
+        deadline=_planned(PATH_BUDGET)),
+    Row("leave", "xarm", "/xarm/track_path", "done", "!imap::execution_failed", "xarm", build=_track,
+        deadline=_fixed(TIMING)),
+    # a module lost or late, or an abort: stop the robot; holding the object (halt_held), put it back
+    Row("halt", "qarm", "/qarm/stop", "failed", "failed", "stop", build=lambda t: Stop.Request(),
+        deadline=_fixed(HALT)),
+    Row("halt_held", "qarm", "/qarm/stop", "put_back", "failed", "stop", build=lambda t: Stop.Request(),
+        deadline=_fixed(HALT)),
+    # put back: the object is held and the task failed (issue 12)
+    Row("put_back", "choose", "(the nearest support not tried)", "put_back_placements", "put_back_start",
+        build=_nearest_support),
+    Row("put_back_placements", "SP_op", "/gp/stable_placements", "put_back_check", "put_back", "SP_op",
+        build=_put_back_placements, take=_spots, deadline=_fixed(CHECK)),
+    Row("put_back_start", "choose", "(its start pose)", "put_back_check", "failed", build=_start_pose),
+    Row("put_back_check", "CT_op", "/gp/check_compatibility", "put_back_transfer", "put_back_next", "CT_op",
+        build=_check_spot, take=_placing, deadline=_fixed(CHECK)),
+    Row("put_back_next", "choose", "(next placement)", "put_back_check", "put_back", build=_next_spot),
+    Row("put_back_transfer", "PP_op", "/gp/plan_path", "put_back_carry", "put_back_next", "PP_op",
+        build=_transfer, take=_path, deadline=_planned(PATH_BUDGET)),
+    Row("put_back_carry", "xarm", "/xarm/track_path", "put_back_open", "failed", "xarm", build=_track,
+        deadline=_fixed(TIMING)),
+    Row("put_back_open", "fingm", "/fingm/open", "put_back_detach", "failed", "open", build=lambda t: Open.Request(),
+        deadline=_fixed(HAND)),
+    Row("put_back_detach", "ObjMod", "/objmod/detach", "put_back_retreat", "failed", "detach",
+        build=lambda t: Detach.Request(id=t.object_id), deadline=_fixed(WORLD)),
+    Row("put_back_retreat", "PP_op", "/gp/plan_path", "put_back_leave", "failed", "PP_op", build=_home, take=_path,
+        deadline=_planned(PATH_BUDGET)),
+    Row("put_back_leave", "xarm", "/xarm/track_path", "failed", "failed", "xarm", build=_track,
+        deadline=_fixed(TIMING)),
+)

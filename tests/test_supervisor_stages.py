@@ -1,0 +1,174 @@
+"""The supervisor's stage runner on the pick-and-place table, without ROS: scripted replies stand in for
+the modules, so each branch (success, recovery after the attach, a module lost, a late reply) is
+followed row by row."""
+from __future__ import annotations
+
+import dataclasses
+import time
+from types import SimpleNamespace
+
+import pytest
+from geometry_msgs.msg import Pose
+from rclpy.task import Future
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from imap_interfaces.msg import GenomState, Grasp, ImapState, ObjectModel, Objects, Placement
+from imap_interfaces.srv import PickAndPlace
+from imap_node import stages, watch
+from imap_node.node import CLIENTS, component
+from imap_node.pick_and_place import PICK_AND_PLACE, Task
+
+
+def _pose(x, y, z):
+    p = Pose()
+    p.position.x, p.position.y, p.position.z, p.orientation.w = x, y, z, 1.0
+    return p
+
+
+class Fake:
+    """An activity context: posters read from `inputs`, requests answered by `answer(client, req)`."""
+
+    def __init__(self, answer, state="grasps"):
+        self.answer, self.sent = answer, []
+        can = ObjectModel(id="can", pose=_pose(1.15, -0.2, 0.77))
+        can.pose_in_tool.orientation.w = 1.0
+        table = ObjectModel(id="living_table", fixed=True, support=True, pose=_pose(1.4, 0.0, 0.36))
+        far = ObjectModel(id="kitchen_table", fixed=True, support=True, pose=_pose(0.0, 2.0, 0.36))
+        self.inputs = {"objects": Objects(objects=[can, table, far])}
+        self.inputs.update({f"life_{m}": GenomState(module=m) for m in watch.MODULES})
+        self.ids = SimpleNamespace(state=ImapState(task="pick_and_place"))
+        self.rep = PickAndPlace.Response()
+        names = {m: m for m in watch.MODULES}
+        self.local = SimpleNamespace(rows=stages.table(PICK_AND_PLACE), state=state, call=None,
+                                     t=Task("can", "gripper3", 1, "", _pose(0.0, 1.75, 0.77), can.pose),
+                                     watch=watch.Watch({c.name: c.service.split("/")[1].strip("{}")
+                                                        for c in CLIENTS}, names))
+
+    def read(self, name):
+        return self.inputs.get(name)
+
+    def write(self, poster, msg):
+        pass
+
+    def call(self, client, req):
+        self.sent.append(client)
+        f = Future()
+        reply = self.answer(self, client, req)
+        if reply is not None:
+            f.set_result(reply)
+        return f
+
+    def run(self, periods=2000):
+        """Step the machine until it ends: (exception or None, detail)."""
+        for _ in range(periods):
+            self.local.t.world = self.inputs["objects"]
+            try:
+                if stages.run(self, self.local, self.local.watch) == stages.ETHER:
+                    return None, ""
+            except stages.GenomError as e:
+                return e.name, e.detail
+        raise AssertionError(f"no end after {periods} periods in {self.local.state}")
+
+    @property
+    def states(self):
+        return [c.state for c in self.ids.state.calls]
+
+
+def _ok(fake, client, req, **fields):
+    srv = next(c.type for c in CLIENTS if c.name == client)
+    reply = srv.Response(success=True, **fields)
+    if client == "SG_op":
+        reply.grasps = [Grasp(object_id="can"), Grasp(object_id="can")]
+    elif client == "SP_op":
+        reply.placements = [Placement(pose=_pose(1.2, -0.1, 0.77))]
+    elif client == "PP_op":
+        reply.path = JointTrajectory(joint_names=["j1"], points=[JointTrajectoryPoint(positions=[0.0])])
+    elif client == "attach":
+        fake.inputs["objects"].objects[0].attached = True
+    elif client == "detach":
+        fake.inputs["objects"].objects[0].attached = False
+    return reply
+
+
+def _fail(client, name):
+    srv = next(c.type for c in CLIENTS if c.name == client)
+    return srv.Response(success=False, exception=name, detail="scripted")
+
+
+def test_every_flag_true_follows_the_success_path_to_done():
+    fake = Fake(_ok)
+    assert fake.run() == (None, "")
+    assert fake.states == ["grasps", "compatibility", "transit", "approach", "close", "attach", "transfer",
+                           "carry", "open", "detach", "retreat", "leave"]
+
+
+def test_a_refused_grasp_tries_the_next_and_the_last_ends_with_needs_regrasp():
+    fake = Fake(lambda f, c, r: _fail(c, "gp::incompatible") if c == "CT_op" else _ok(f, c, r))
+    name, detail = fake.run()
+    assert name == "imap::needs_regrasp" and "none of the 2 grasps" in detail
+    assert fake.states == ["grasps", "compatibility", "next_grasp", "compatibility", "next_grasp"]
+    assert "held" not in detail and "rests" not in detail   # never attached: nothing to say of it
+
+
+def test_no_transfer_path_puts_the_object_back_on_the_nearest_support_and_ends_with_no_path():
+    plans = []
+
+    def answer(fake, client, req):
+        if client == "PP_op":
+            plans.append(req.holding)
+            if req.holding and len([h for h in plans if h]) == 1:   # the transfer to the target
+                return _fail(client, "gp::no_path")
+        return _ok(fake, client, req)
+    fake = Fake(answer)
+    name, detail = fake.run()
+    assert name == "imap::no_path" and "gp::no_path" in detail
+    assert "can rests on living_table" in detail and "released" in detail
+    assert fake.states[fake.states.index("transfer"):] == [
+        "transfer", "put_back", "put_back_placements", "put_back_check", "put_back_transfer", "put_back_carry",
+        "put_back_open", "put_back_detach", "put_back_retreat", "put_back_leave"]
+    assert not fake.inputs["objects"].objects[0].attached
+
+
+def test_when_nothing_can_put_it_back_the_reply_says_the_object_is_held():
+    def answer(fake, client, req):
+        if client == "PP_op" and req.holding:
+            return _fail(client, "gp::no_path")
+        return _ok(fake, client, req)
+    fake = Fake(answer)
+    name, detail = fake.run()
+    assert name == "imap::no_path" and "can is held by the gripper3" in detail
+    tried = [c.detail for c in fake.ids.state.calls if c.state in ("put_back", "put_back_start") and c.flag]
+    assert tried == ["living_table, the nearest support not tried", "kitchen_table, the nearest support not tried",
+                     "the pose it was picked at"]
+
+
+def test_a_module_without_sign_of_life_is_lost_and_the_robot_is_halted(monkeypatch):
+    monkeypatch.setattr(watch, "LOST_AFTER", 0.05)
+
+    def answer(fake, client, req):
+        if client == "xarm":
+            return None                           # never replies: its process died
+        return _ok(fake, client, req)
+    fake = Fake(answer)
+    fake.local.watch.seen = {m: (fake.inputs[f"life_{m}"], time.monotonic() + (m != "xarm") * 1e6)
+                             for m in watch.MODULES}   # only xarm falls silent
+    name, detail = fake.run(periods=10**7)
+    assert name == "imap::module_lost" and "xarm was lost during /xarm/track_path" in detail
+    assert fake.states[-2:] == ["approach", "halt"] and fake.sent[-1] == "stop"
+
+
+def test_a_late_reply_ends_with_timeout_and_the_robot_is_halted():
+    rows = stages.table(PICK_AND_PLACE)
+    rows["grasps"] = dataclasses.replace(rows["grasps"], deadline=lambda t: 0.01)
+    fake = Fake(lambda f, c, r: None if c == "SG_op" else _ok(f, c, r))
+    fake.local.rows = rows
+    name, detail = fake.run(periods=10**7)
+    assert name == "imap::timeout" and "/gp/plan_grasp_set" in detail
+    assert fake.states == ["grasps", "halt"]
+
+
+@pytest.mark.parametrize("row", PICK_AND_PLACE, ids=lambda r: r.state)
+def test_every_call_has_a_deadline_and_a_declared_client(row):
+    clients = {c.name for c in component.clients}
+    if row.operator != "choose":
+        assert row.client in clients and row.deadline(None) > 0
