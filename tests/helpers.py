@@ -31,7 +31,7 @@ class Graph:
         def read():
             for line in self.proc.stdout:
                 self.lines.append(line)
-                if "ready" in line:
+                if "ready" in line and "not ready" not in line:
                     ready.set()
         threading.Thread(target=read, daemon=True).start()
         deadline = time.monotonic() + self.timeout

@@ -172,3 +172,14 @@ def test_every_call_has_a_deadline_and_a_declared_client(row):
     clients = {c.name for c in component.clients}
     if row.operator != "choose":
         assert row.client in clients and row.deadline(None) > 0
+
+
+def test_a_module_is_lost_only_when_the_others_are_heard_from_meanwhile():
+    fake = Fake(_ok, state="approach")
+    w, row, now = fake.local.watch, fake.local.rows["approach"], time.monotonic()
+    w.seen = {m: (fake.inputs[f"life_{m}"], now - 2 * watch.LOST_AFTER) for m in watch.MODULES}
+    assert w.lost(fake, row) == ""          # all silent together: the supervisor heard nothing
+    w.seen["gp"] = (fake.inputs["life_gp"], now)
+    assert w.lost(fake, row) == "xarm"      # gp spoke since: xarm (first of the row's needs) is lost
+    w.seen["xarm"] = (fake.inputs["life_xarm"], now)
+    assert w.lost(fake, row) == "qarm"      # a motion needs qarm too

@@ -141,9 +141,9 @@ def _next_spot(t):
 
 
 def _held_grasp(t) -> Grasp:
-    """The grasp as it is now: the tool frame from ObjMod's object-in-tool offset (the object moved)."""
-    o, g = t.obj(), copy.deepcopy(t.grasps[t.k])
-    g.grasp_frame = matrix_pose(pose_matrix(o.pose) @ np.linalg.inv(pose_matrix(o.pose_in_tool)))
+    """The grasp as it is now: its frame moved with the object (ObjMod) since it was planned at `start`."""
+    g, moved = copy.deepcopy(t.grasps[t.k]), pose_matrix(t.obj().pose) @ np.linalg.inv(pose_matrix(t.start))
+    g.grasp_frame = matrix_pose(moved @ pose_matrix(g.grasp_frame))
     return g
 
 
@@ -233,7 +233,10 @@ PICK_AND_PLACE = (
         deadline=_fixed(HAND)),
     Row("put_back_detach", "ObjMod", "/objmod/detach", "put_back_retreat", "failed", "detach",
         build=lambda t: Detach.Request(id=t.object_id), deadline=_fixed(WORLD)),
-    Row("put_back_retreat", "PP_op", "/gp/plan_path", "put_back_leave", "failed", "PP_op", build=_home, take=_path,
+    Row("put_back_retreat", "PP_op", "/gp/plan_path", "put_back_leave", "put_back_away", "PP_op", build=_home,
+        take=_path, deadline=_planned(PATH_BUDGET)),
+    Row("put_back_away", "PP_op", "/gp/plan_path (no straight depart)", "put_back_leave", "failed", "PP_op",
+        build=lambda t: _plan(t, goal=_home(t).goal), take=_path,
         deadline=_planned(PATH_BUDGET)),
     Row("put_back_leave", "xarm", "/xarm/track_path", "failed", "failed", "xarm", build=_track,
         deadline=_fixed(TIMING)),

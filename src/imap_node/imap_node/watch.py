@@ -1,9 +1,12 @@
 """The supervisor's watch over the modules it calls: their signs of life and each request's deadline.
 
 A module is alive while its `genom_state` poster keeps coming (the kit publishes it at least every
-second); one silent for `LOST_AFTER` is lost (its process died, or it left the graph). A request may
+second); one silent for `LOST_AFTER` while the others were heard from is lost (its process died, or
+it left the graph). When every module falls silent together, the supervisor is the one that hears
+nothing (its executor lags behind a flood of /objmod/objects on a loaded machine): nobody is lost. A request may
 take the deadline its row derives from the work; a motion (xarm) also its trajectory's duration on
-the robot's clock (/qarm/state stamps), once xarm has published the trajectory it executes.
+the robot's clock (/qarm/state stamps, which run `time_scale` times faster than the wall's), once xarm
+has published the trajectory it executes, and then a margin for the reply.
 """
 from __future__ import annotations
 
@@ -11,7 +14,7 @@ import time
 from dataclasses import dataclass
 
 LOST_AFTER = 6.0       # s without a module's genom_state
-MOTION_MARGIN = 10.0   # s (robot clock) beyond a trajectory's duration
+MOTION_MARGIN = 15.0   # s (wall clock) for the reply once the robot's clock has run the trajectory's duration
 MODULES = ("gp", "xarm", "fingm", "objmod", "qarm")
 DRIVES = {"xarm": ("qarm",), "fingm": ("qarm",)}   # the modules whose requests move the robot through qarm
 
@@ -24,6 +27,7 @@ class Call:
     deadline: float       # s after `sent`
     trajectory: object    # xarm's trajectory poster when it was sent
     motion: tuple | None = None   # (robot time it started, its duration) once published
+    over: float | None = None     # wall clock when the robot's clock passed the motion's end
 
 
 def stamp(msg) -> float:
@@ -58,9 +62,11 @@ class Watch:
     def lost(self, a, row) -> str:
         """The instance name of a module the row needs that shows no sign of life ("" if none)."""
         self._update(a)
-        module = self.clients[row.client]
+        module, now = self.clients[row.client], time.monotonic()
         for m in (module,) + DRIVES.get(module, ()):
-            if time.monotonic() - self.seen[m][1] > LOST_AFTER:
+            last = self.seen[m][1]
+            heard = max(t for k, (_, t) in self.seen.items() if k != m)   # the others' latest sign of life
+            if now - last > LOST_AFTER and heard - last > LOST_AFTER:
                 return self.names[m]
         return ""
 
@@ -77,6 +83,9 @@ class Watch:
             if call.motion is not None:
                 start, d = call.motion
                 ran = stamp(a.read("robot")) - start
-                return f"the {d:.1f} s motion still runs after {ran:.1f} s (robot clock)" \
-                    if ran > d + MOTION_MARGIN else ""
+                if ran > d and call.over is None:
+                    call.over = time.monotonic()
+                late = call.over is not None and time.monotonic() - call.over > MOTION_MARGIN
+                return f"no reply {MOTION_MARGIN:g} s after the end of its {d:.1f} s motion (robot clock: " \
+                       f"{ran:.1f} s)" if late else ""
         return f"{waited:.1f} s, deadline {call.deadline:.1f} s" if waited > call.deadline else ""
