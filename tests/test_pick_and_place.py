@@ -17,6 +17,8 @@ from helpers import Graph
 from imap_node.fsm import PICK_AND_PLACE
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+UP_WAIT = 300.0                       # s for a graph to come up on a loaded machine
+UP = ("--timeout", str(UP_WAIT))
 
 
 def _success_path(rows, state="placements"):
@@ -92,7 +94,7 @@ def test_an_unreachable_target_ends_with_needs_regrasp_and_nothing_moved(client)
     from imap_interfaces.srv import PickAndPlace
     from sensor_msgs.msg import JointState
 
-    with Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "-p", "qarm.time_scale:=4.0"):
+    with Graph(os.path.join(ROOT, "graphs", "imap.yaml"), *UP, "-p", "qarm.time_scale:=4.0", timeout=UP_WAIT):
         before = client.latest(Objects, "/objmod/objects", where=lambda m: any(o.id == "soup_can" for o in m.objects))
         q0 = np.array(client.latest(JointState, "/qarm/state").position)
         req = dict(object_id="soup_can", seed=1)
@@ -129,7 +131,7 @@ def test_aborting_the_task_while_the_robot_moves_stops_the_robot(client):
 
     from helpers import LATCHED
 
-    with Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "-p", "qarm.time_scale:=1.0"):
+    with Graph(os.path.join(ROOT, "graphs", "imap.yaml"), *UP, "-p", "qarm.time_scale:=1.0", timeout=UP_WAIT):
         states = []   # one subscription kept for the test (the client's executor keeps spinning)
         with client.lock:
             sub = client.node.create_subscription(ImapState, "/imap/state", lambda m: states.append(m.state), LATCHED)

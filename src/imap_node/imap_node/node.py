@@ -28,7 +28,7 @@ from trajectory_msgs.msg import JointTrajectory
 
 from genom import ETHER, Activity, BadInput, Client, Component, GenomError, Input, Pause, Poster, Task
 from imap_interfaces.msg import GenomState, ImapState, Objects
-from imap_interfaces.srv import (Attach, CheckCompatibility, Close, Detach, Open, PickAndPlace, PlanGraspSet,
+from imap_interfaces.srv import (AbortActivity, Attach, CheckCompatibility, Close, Detach, Open, PickAndPlace, PlanGraspSet,
                                  PlanPath, StablePlacements, Stop, TrackPath)
 
 from . import stages
@@ -44,7 +44,8 @@ CLIENTS = [Client("SG_op", PlanGraspSet, "/{gp}/plan_grasp_set"),
            Client("xarm", TrackPath, "/{xarm}/track_path"),
            Client("close", Close, "/{fingm}/close"), Client("open", Open, "/{fingm}/open"),
            Client("attach", Attach, "/{objmod}/attach"), Client("detach", Detach, "/{objmod}/detach"),
-           Client("stop", Stop, "/{qarm}/stop")]
+           Client("stop", Stop, "/{qarm}/stop")] \
+    + [Client(f"abort_{m}", AbortActivity, f"/{{{m}}}/abort_activity") for m in MODULES]   # calls given up
 
 
 def init(m):
@@ -101,7 +102,9 @@ def stop(a):
         return ETHER
     if stages.is_terminal(s.state):
         return "step"
-    s.call = None
+    if s.call is not None:
+        s.watch.cancel(a, s.call)
+        s.call = None
     s.t.failure = s.t.failure or ("genom::interrupted", f"aborted in {s.state}")
     stages.goto(a, s, "halt_held" if s.t.obj().attached else "halt")
     return "step"

@@ -73,6 +73,7 @@ def run(a, s, watch) -> str | Pause:
                            f"(no sign of life for {watch.silent(lost):.1f} s)", seconds)
         late = watch.overdue(a, call)
         if late:
+            watch.cancel(a, call)
             return give_up(a, s, row, "imap::timeout", f"{row.request} gave no reply: {late}", seconds)
         return Pause("step")
     reply, s.call = call.future.result(), None

@@ -13,6 +13,9 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
+from genom import GenomError
+from imap_interfaces.srv import AbortActivity
+
 LOST_AFTER = 6.0       # s without a module's genom_state
 MOTION_MARGIN = 15.0   # s (wall clock) for the reply once the robot's clock has run the trajectory's duration
 MODULES = ("gp", "xarm", "fingm", "objmod", "qarm")
@@ -22,6 +25,7 @@ DRIVES = {"xarm": ("qarm",), "fingm": ("qarm",)}   # the modules whose requests 
 @dataclass
 class Call:
     client: str
+    service: str          # the remote activity's name (e.g. track_path)
     future: object
     sent: float           # wall clock (monotonic)
     deadline: float       # s after `sent`
@@ -71,7 +75,20 @@ class Watch:
         return ""
 
     def sent(self, a, row, future, deadline: float) -> Call:
-        return Call(row.client, future, time.monotonic(), deadline, a.read("trajectory"))
+        return Call(row.client, row.request.split()[0].rsplit("/", 1)[-1], future, time.monotonic(), deadline,
+                    a.read("trajectory"))
+
+    def cancel(self, a, call: Call) -> None:
+        """Abort the remote activity of a call the supervisor gives up on (its module's genom_state
+        names it), so that, e.g., xarm does not start a motion after the robot was halted."""
+        module = self.clients[call.client]
+        state = a.read(f"life_{module}")
+        for act in (state.activities if state else []):
+            if act.request == call.service:
+                try:
+                    a.call(f"abort_{module}", AbortActivity.Request(id=act.id))
+                except GenomError:
+                    pass   # no server: nothing left to abort
 
     def overdue(self, a, call: Call) -> str:
         """Why the call is past its deadline ("" if it is not)."""
