@@ -10,10 +10,8 @@ import time
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-LATCHED = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                     history=HistoryPolicy.KEEP_LAST, depth=1)
+from genom.module import POSTER_QOS as LATCHED   # the posters' QoS, as the kit declares it
 
 
 class Graph:
@@ -33,7 +31,7 @@ class Graph:
         def read():
             for line in self.proc.stdout:
                 self.lines.append(line)
-                if "ready" in line:
+                if "ready" in line and "not ready" not in line:
                     ready.set()
         threading.Thread(target=read, daemon=True).start()
         deadline = time.monotonic() + self.timeout

@@ -1,0 +1,108 @@
+"""The supervisor's watch over the modules it calls: their signs of life and each request's deadline.
+
+A module is alive while its `genom_state` poster keeps coming (the kit publishes it at least every
+second); one silent for `LOST_AFTER` while the others were heard from is lost (its process died, or
+it left the graph). When every module falls silent together, the supervisor is the one that hears
+nothing (its executor lags behind a flood of /objmod/objects on a loaded machine): nobody is lost. A request may
+take the deadline its row derives from the work; a motion (xarm) also its trajectory's duration on
+the robot's clock (/qarm/state stamps, which run `time_scale` times faster than the wall's), once xarm
+has published the trajectory it executes, and then a margin for the reply.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from genom import GenomError
+from imap_interfaces.srv import AbortActivity
+
+LOST_AFTER = 6.0       # s without a module's genom_state
+MOTION_MARGIN = 15.0   # s (wall clock) for the reply once the robot's clock has run the trajectory's duration
+MODULES = ("gp", "xarm", "fingm", "objmod", "qarm")
+DRIVES = {"xarm": ("qarm",), "fingm": ("qarm",)}   # the modules whose requests move the robot through qarm
+
+
+@dataclass
+class Call:
+    client: str
+    service: str          # the remote activity's name (e.g. track_path)
+    future: object
+    sent: float           # wall clock (monotonic)
+    deadline: float       # s after `sent`
+    trajectory: object    # xarm's trajectory poster when it was sent
+    motion: tuple | None = None   # (robot time it started, its duration) once published
+    over: float | None = None     # wall clock when the robot's clock passed the motion's end
+
+
+def stamp(msg) -> float:
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec if msg is not None else 0.0
+
+
+def duration(trajectory) -> float:
+    d = trajectory.points[-1].time_from_start if trajectory.points else None
+    return d.sec + 1e-9 * d.nanosec if d else 0.0
+
+
+class Watch:
+    """Signs of life of the modules (`life_<module>` inputs) and deadlines of calls (`sent`, `overdue`)."""
+
+    def __init__(self, clients: dict[str, str], names: dict[str, str]):
+        self.clients = clients            # client -> the module parameter in its service ("gp")
+        self.names = names                # module parameter -> instance name
+        now = time.monotonic()
+        self.seen = {m: (None, now) for m in MODULES}
+
+    def _update(self, a):
+        now = time.monotonic()
+        for m, (msg, _) in self.seen.items():
+            latest = a.read(f"life_{m}")
+            if latest is not None and latest is not msg:
+                self.seen[m] = (latest, now)
+
+    def silent(self, name: str) -> float:
+        m = next(k for k, v in self.names.items() if v == name)
+        return time.monotonic() - self.seen[m][1]
+
+    def lost(self, a, row) -> str:
+        """The instance name of a module the row needs that shows no sign of life ("" if none)."""
+        self._update(a)
+        module, now = self.clients[row.client], time.monotonic()
+        for m in (module,) + DRIVES.get(module, ()):
+            last = self.seen[m][1]
+            heard = max(t for k, (_, t) in self.seen.items() if k != m)   # the others' latest sign of life
+            if now - last > LOST_AFTER and heard - last > LOST_AFTER:
+                return self.names[m]
+        return ""
+
+    def sent(self, a, row, future, deadline: float) -> Call:
+        return Call(row.client, row.request.split()[0].rsplit("/", 1)[-1], future, time.monotonic(), deadline,
+                    a.read("trajectory"))
+
+    def cancel(self, a, call: Call) -> None:
+        """Abort the remote activity of a call the supervisor gives up on (its module's genom_state
+        names it), so that, e.g., xarm does not start a motion after the robot was halted."""
+        module = self.clients[call.client]
+        state = a.read(f"life_{module}")
+        for act in (state.activities if state else []):
+            if act.request == call.service:
+                try:
+                    a.call(f"abort_{module}", AbortActivity.Request(id=act.id))
+                except GenomError:
+                    pass   # no server: nothing left to abort
+
+    def overdue(self, a, call: Call) -> str:
+        """Why the call is past its deadline ("" if it is not)."""
+        waited = time.monotonic() - call.sent
+        if self.clients[call.client] == "xarm":
+            trajectory = a.read("trajectory")
+            if call.motion is None and trajectory is not None and trajectory is not call.trajectory:
+                call.motion = (stamp(a.read("robot")), duration(trajectory))
+            if call.motion is not None:
+                start, d = call.motion
+                ran = stamp(a.read("robot")) - start
+                if ran > d and call.over is None:
+                    call.over = time.monotonic()
+                late = call.over is not None and time.monotonic() - call.over > MOTION_MARGIN
+                return f"no reply {MOTION_MARGIN:g} s after the end of its {d:.1f} s motion (robot clock: " \
+                       f"{ran:.1f} s)" if late else ""
+        return f"{waited:.1f} s, deadline {call.deadline:.1f} s" if waited > call.deadline else ""
