@@ -26,7 +26,7 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(
 
 from gp_node import decomposition                   # noqa: E402
 from gp_node.double_grasp import plan_double        # noqa: E402
-from gp_node.mesh_check import checked_mesh         # noqa: E402
+from imap_core.mesh_check import checked_mesh         # noqa: E402
 from gp_node.planner import ObjectModel, plan       # noqa: E402
 from imap_robots import load                        # noqa: E402
 from test_decomposition import bottle               # noqa: E402

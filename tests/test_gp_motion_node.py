@@ -13,7 +13,8 @@ from dense_check import Independent
 from helpers import Graph
 from imap_interfaces.msg import Objects
 from imap_interfaces.srv import CheckCompatibility, PlanGrasp, PlanPath, StablePlacements
-from imap_robots import load, mesh_msg
+from genom import convert
+from imap_robots import load
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -63,8 +64,8 @@ def test_plan_grasp_with_approach_ends_with_a_straight_approach(imap_graph, clie
     pose = np.eye(4)
     pose[:3, 3] = (1.2, 0.1, 0.72 - can.bounds[0, 2] + 0.001)      # on the living table
     state = client.latest(JointState, "/qarm/state")
-    reply = client.call(PlanGrasp, "/gp/plan_grasp", mesh=mesh_msg.from_arrays(can.vertices, can.faces),
-                        pose=mesh_msg.matrix_pose(pose), plan_approach=True, seed=1, timeout=90)
+    reply = client.call(PlanGrasp, "/gp/plan_grasp", mesh=convert.mesh_msg(can.vertices, can.faces),
+                        pose=convert.pose_msg(pose), plan_approach=True, seed=1, timeout=90)
     assert reply.success, (reply.exception, reply.detail)
     path = np.array([p.positions for p in reply.approach.points])
     first = dict(zip(reply.approach.joint_names, path[0]))
@@ -72,7 +73,7 @@ def test_plan_grasp_with_approach_ends_with_a_straight_approach(imap_graph, clie
     body = np.concatenate([robot.base_idx, robot.arm_idx])   # the fingers close after the path
     grasp = np.array(reply.grasp.configuration.position)
     np.testing.assert_allclose(path[-1, body], grasp[body], atol=1e-9)
-    frame = mesh_msg.pose_matrix(reply.grasp.grasp_frame)   # the end: straight along the tool's Z
+    frame = convert.pose_matrix(reply.grasp.grasp_frame)   # the end: straight along the tool's Z
     rel = np.array([robot.frame_pose(q)[:3, 3] for q in path]) - frame[:3, 3]
     along = rel @ frame[:3, 2]
     on_axis = np.linalg.norm(rel - along[:, None] * frame[:3, 2], axis=1) < 1e-3
@@ -90,10 +91,10 @@ def test_transfer_of_the_mug_to_the_kitchen_table(imap_graph, client):
     mug = objects["mug"]
     grasp = client.call(PlanGrasp, "/gp/plan_grasp", object_id="mug", seed=1, timeout=90)
     assert grasp.success, (grasp.exception, grasp.detail)
-    target = mesh_msg.pose_matrix(mug.pose)
+    target = convert.pose_matrix(mug.pose)
     target[:2, 3] = (0.0, 1.8)                             # same height: both tables are 0.72 m
     compat = client.call(CheckCompatibility, "/gp/check_compatibility", object_id="mug", grasp=grasp.grasp,
-                         target=mesh_msg.matrix_pose(target), timeout=60)
+                         target=convert.pose_msg(target), timeout=60)
     assert compat.success, (compat.exception, compat.detail)
     reply = client.call(PlanPath, "/gp/plan_path", start=grasp.grasp.configuration, goal=compat.configuration,
                         holding="mug", time_budget=20.0, timeout=90)
@@ -102,9 +103,9 @@ def test_transfer_of_the_mug_to_the_kitchen_table(imap_graph, client):
     np.testing.assert_allclose(path[0], grasp.grasp.configuration.position, atol=1e-9)
     np.testing.assert_allclose(path[-1, :9], np.array(compat.configuration.position)[:9], atol=1e-9)
     assert reply.base_moves
-    fixed = [(o.id, *mesh_msg.to_arrays(o.mesh), mesh_msg.pose_matrix(o.pose)) for o in objects.values() if o.fixed]
-    v, f = mesh_msg.to_arrays(mug.mesh)
-    in_tool = np.linalg.inv(robot.frame_pose(path[0])) @ mesh_msg.pose_matrix(mug.pose)
+    fixed = [(o.id, *convert.mesh_arrays(o.mesh), convert.pose_matrix(o.pose)) for o in objects.values() if o.fixed]
+    v, f = convert.mesh_arrays(mug.mesh)
+    in_tool = np.linalg.inv(robot.frame_pose(path[0])) @ convert.pose_matrix(mug.pose)
     # the robot never touches the furniture; the mug does not between the lift and the lowering
     assert Independent(robot, fixed).path(path) is None
     tips = np.array([robot.frame_pose(q)[:3, 3] for q in path])
@@ -123,7 +124,7 @@ def test_stable_placements_on_the_kitchen_table_are_sorted(imap_graph, client):
     margins = [p.margin for p in reply.placements]
     assert len(margins) >= 2 and margins == sorted(margins, reverse=True) and margins[-1] > 0
     for p in reply.placements:                               # on the table's top, near its centre
-        pose = mesh_msg.pose_matrix(p.pose)
+        pose = convert.pose_matrix(p.pose)
         assert abs(pose[0, 3]) < 0.4 and abs(pose[1, 3] - 2.0) < 0.4 and pose[2, 3] > 0.65
         assert p.support_id == "kitchen_table" and p.object_id == "mug"
 

@@ -14,7 +14,7 @@ from scipy.spatial import ConvexHull
 
 from dense_check import Independent
 from gp_node.compatibility import placing_configuration
-from gp_node.mesh_check import checked_mesh
+from imap_core.mesh_check import checked_mesh
 from gp_node.path_planning import PathError, PathPlanner, plan_with_ends
 from gp_node.placements import placement_pose, stable_placements
 from gp_node.planner import ObjectModel, plan

@@ -40,6 +40,7 @@ def test_kitchen_scene_puts_the_ycb_mug_on_the_living_room_table():
 
 
 def test_kitchen_robot_start_is_collision_free_among_the_fixed_parts():
+    from genom import convert
     from imap_robots import load
     from imap_robots.scene import Scene
 
@@ -205,9 +206,9 @@ def by_id(msg):
 
 
 def pose_of(o):
-    from imap_robots import mesh_msg
+    from genom import convert
 
-    return mesh_msg.pose_matrix(o.pose)
+    return convert.pose_matrix(o.pose)
 
 
 def world_summary(msg):
@@ -260,7 +261,8 @@ def test_attached_mug_follows_the_published_robot_state_until_detached(objmod_gr
     from sensor_msgs.msg import JointState
 
     from imap_interfaces.srv import Attach, Detach
-    from imap_robots import load, mesh_msg
+    from genom import convert
+    from imap_robots import load
 
     reload_kitchen(client)
     robot = load("gripper3")
@@ -270,7 +272,7 @@ def test_attached_mug_follows_the_published_robot_state_until_detached(objmod_gr
     mug0 = pose_of(by_id(poster(client))["mug"])
     reply = client.call(Attach, "/objmod/attach", id="mug")
     assert reply.success, reply.detail
-    offset = mesh_msg.pose_matrix(reply.object_in_tool)
+    offset = convert.pose_matrix(reply.object_in_tool)
     np.testing.assert_allclose(robot.frame_pose(q, "tool") @ offset, mug0, atol=1e-9)
 
     q1 = q.copy()
@@ -282,11 +284,11 @@ def test_attached_mug_follows_the_published_robot_state_until_detached(objmod_gr
     assert by_id(followed)["living_table"].pose == by_id(poster(client))["living_table"].pose
     held = by_id(followed)["mug"]                      # the poster says it is held, and how
     assert held.attached and not by_id(followed)["soup_can"].attached
-    np.testing.assert_allclose(mesh_msg.pose_matrix(held.pose_in_tool), offset, atol=1e-9)
+    np.testing.assert_allclose(convert.pose_matrix(held.pose_in_tool), offset, atol=1e-9)
 
     reply = client.call(Detach, "/objmod/detach", id="mug")
     assert reply.success, reply.detail
-    np.testing.assert_allclose(mesh_msg.pose_matrix(reply.pose), expected, atol=1e-6)
+    np.testing.assert_allclose(convert.pose_matrix(reply.pose), expected, atol=1e-6)
     q2 = q1.copy()
     q2[robot.index["base_x"]] -= 0.3
     state_pub.publish(JointState(name=list(robot.names), position=q2.tolist()))

@@ -27,11 +27,11 @@ def test_objects_definition_decodes_with_mcap_ros2():
 
     from imap_cli.msgdefs import full_text
     from imap_interfaces.msg import ObjectModel, Objects
-    from imap_robots import mesh_msg
+    from genom import convert
 
     text = full_text("imap_interfaces/msg/Objects")
     assert "\nMSG: imap_interfaces/ObjectModel\n" in text and "\nMSG: shape_msgs/MeshTriangle\n" in text
-    msg = Objects(objects=[ObjectModel(id="cube", mass=0.2, mesh=mesh_msg.from_arrays(
+    msg = Objects(objects=[ObjectModel(id="cube", mass=0.2, mesh=convert.mesh_msg(
         [[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2]]), inertia=[float(i) for i in range(9)])])
     out = decode(Schema(id=1, name="imap_interfaces/msg/Objects", encoding="ros2msg", data=text.encode()),
                  serialize_message(msg))

@@ -12,7 +12,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from helpers import Graph
 from imap_interfaces.msg import FingmState
 from imap_interfaces.srv import Close, Goto, Open, Stop, Track, TrackPath
-from imap_robots import joint_state, load, mesh_msg
+from genom import convert
+from imap_robots import load
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SCALE = 5.0  # simulated time runs 5x faster than the wall clock
@@ -30,7 +31,7 @@ def state(client, timeout=5.0):
 
 
 def q_now(client):
-    return joint_state.from_msg(ROBOT, state(client))
+    return convert.configuration(ROBOT, state(client))
 
 
 def goto(client, names, positions, **kw):
@@ -56,12 +57,12 @@ def test_goto_reaches_the_target_and_stamps_run_on_the_simulated_clock(robot_gra
     target = [0.4, 0.2, -1.5, 0.3, -0.9, 0.2]
     reply = goto(client, list(ROBOT.names[3:9]), target)
     assert reply.success, reply.detail
-    np.testing.assert_allclose(joint_state.from_msg(ROBOT, reply.final)[ROBOT.arm_idx], target, atol=1e-9)
+    np.testing.assert_allclose(convert.configuration(ROBOT, reply.final)[ROBOT.arm_idx], target, atol=1e-9)
     assert reply.duration > 0
     np.testing.assert_allclose(q_now(client)[ROBOT.arm_idx], target, atol=1e-9)
-    t0, w0 = joint_state.seconds(state(client).header.stamp), time.monotonic()
+    t0, w0 = convert.seconds(state(client).header.stamp), time.monotonic()
     time.sleep(0.5)
-    t1, w1 = joint_state.seconds(state(client).header.stamp), time.monotonic()
+    t1, w1 = convert.seconds(state(client).header.stamp), time.monotonic()
     assert (t1 - t0) / (w1 - w0) == pytest.approx(SCALE, rel=0.35)
 
 
@@ -169,8 +170,8 @@ def soup_can_between_the_fingers(client):
 def test_fingm_closes_on_a_ycb_mesh_and_opens(robot_graph, client):
     home(client)
     can, pose = soup_can_between_the_fingers(client)
-    reply = client.call(Close, "/fingm/close", intensity=0.5, mesh=mesh_msg.from_arrays(can.vertices, can.faces),
-                        pose=mesh_msg.matrix_pose(pose), timeout=60)
+    reply = client.call(Close, "/fingm/close", intensity=0.5, mesh=convert.mesh_msg(can.vertices, can.faces),
+                        pose=convert.pose_msg(pose), timeout=60)
     assert reply.success, reply.detail
     radius = can.extents[0] / 2
     for contact in reply.fingers:                  # tip centre = can radius + fingertip radius
@@ -191,8 +192,8 @@ def test_fingm_closing_on_nothing_ends_at_the_closed_limit(robot_graph, client):
     can, pose = soup_can_between_the_fingers(client)
     pose[:3, 3] += (0, 0, 2.0)                       # far above the hand
     reply = client.call(Close, "/fingm/close", intensity=1.0,
-                        mesh=mesh_msg.from_arrays(can.vertices, can.faces),
-                        pose=mesh_msg.matrix_pose(pose), timeout=60)
+                        mesh=convert.mesh_msg(can.vertices, can.faces),
+                        pose=convert.pose_msg(pose), timeout=60)
     assert not reply.success and reply.exception == "fingm::no_contact"
     np.testing.assert_allclose(q_now(client)[ROBOT.finger_idx], 0.0, atol=1e-9)
     assert client.call(Close, "/fingm/close", intensity=2.0, object_id="").exception == "genom::bad_input"

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import os
 import subprocess
+import sys
 from collections import defaultdict
 
 import numpy as np
@@ -12,6 +13,7 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from rerun.chunk import RrdReader
 
+from genom import convert
 from imap_cli import bagfile
 from imap_cli.main import main
 from imap_cli.view import grasps
@@ -117,10 +119,10 @@ def test_a_bag_without_robot_states_still_converts(tmp_path):
     from geometry_msgs.msg import Point, Vector3
     from imap_interfaces.msg import Grasp, ImapState, ObjectModel, Objects
     from imap_interfaces.srv import PlanGrasp
-    from imap_robots import mesh_msg
+    from genom import convert
     from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-    cube = ObjectModel(id="cube", source="box:0.1,0.1,0.1", mesh=mesh_msg.from_arrays(
+    cube = ObjectModel(id="cube", source="box:0.1,0.1,0.1", mesh=convert.mesh_msg(
         [[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0], [0, 0, 0.1]], [[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]]))
     path = JointTrajectory(joint_names=["base_x", "base_y"], points=[
         JointTrajectoryPoint(positions=[0.0, 0.0]), JointTrajectoryPoint(positions=[1.0, 0.5])])
@@ -157,18 +159,18 @@ def test_decomposition_parts_sit_on_their_object_and_double_grasps_show(tmp_path
     from geometry_msgs.msg import Point, Vector3
     from imap_interfaces.msg import Grasp, ObjectModel, Objects
     from imap_interfaces.srv import Decompose, PlanDoubleGrasp
-    from imap_robots import mesh_msg
+    from genom import convert
 
     box = trimesh.creation.box((0.04, 0.04, 0.3))
     pose = np.eye(4)
     pose[:3, 3] = (1.0, 2.0, 0.9)
-    bar = ObjectModel(id="bar", mesh=mesh_msg.from_arrays(box.vertices, box.faces), pose=mesh_msg.matrix_pose(pose))
+    bar = ObjectModel(id="bar", mesh=convert.mesh_msg(box.vertices, box.faces), pose=convert.pose_msg(pose))
     halves = [trimesh.creation.box((0.04, 0.04, 0.15), transform=trimesh.transformations.translation_matrix((0, 0, z)))
               for z in (0.075, -0.075)]
     ask, parts = Decompose.Event(), Decompose.Event()
     ask.info.event_type, ask.request = 1, [Decompose.Request(object_id="bar")]
     parts.info.event_type, parts.response = 2, [Decompose.Response(
-        success=True, parts=[mesh_msg.from_arrays(h.vertices, h.faces) for h in halves])]
+        success=True, parts=[convert.mesh_msg(h.vertices, h.faces) for h in halves])]
     grasp = Grasp(contacts=[Point(x=0.02), Point(x=-0.02), Point(x=-0.02)], normals=[Vector3(x=-1.0)] * 3, quality=0.1)
     double = PlanDoubleGrasp.Event()
     double.info.event_type, double.response = 2, [PlanDoubleGrasp.Response(success=True, first=grasp, second=grasp)]
@@ -195,3 +197,11 @@ def test_a_missing_or_unreadable_bag_is_refused_with_exit_code_2(tmp_path, capsy
     assert main(["view", str(tmp_path / "junk.mcap")]) == 2
     assert "not a readable MCAP file" in capsys.readouterr().err
     assert not (tmp_path / "junk.rrd").exists()
+
+
+def test_the_viewer_loads_no_planner():
+    """imap view reads messages: neither gP's node nor OMPL, pinocchio's planners, coal loops."""
+    code = ("import sys, imap_cli.view; "
+            "assert 'ompl' not in sys.modules and 'gp_node.node' not in sys.modules, "
+            "sorted(m for m in sys.modules if m.startswith(('ompl', 'gp_node')))")
+    subprocess.run([sys.executable, "-c", code], check=True)

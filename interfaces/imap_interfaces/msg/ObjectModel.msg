@@ -13,3 +13,4 @@ bool fixed                           # part of the scene (table, shelf): never g
 bool support                         # fixed, and its upward faces are support surfaces (tables, shelves)
 bool attached                        # held by the robot: it follows the tool frame
 geometry_msgs/Pose pose_in_tool      # when attached: the object frame in the tool frame
+uint32 revision                      # ObjMod's count of this object's mesh changes (not of its pose)

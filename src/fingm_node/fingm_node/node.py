@@ -22,7 +22,8 @@ from sensor_msgs.msg import JointState
 from genom import ETHER, Activity, BadInput, Client, Component, GenomError, Input, Pause, Poster, Task
 from imap_interfaces.msg import FingerContact, FingmState, Objects
 from imap_interfaces.srv import Close, Goto, Open
-from imap_robots import joint_state, load, mesh_msg
+from genom import convert
+from imap_robots import load
 
 from imap_robots import fingertip_placement as closing
 
@@ -38,7 +39,7 @@ def check_close(c):
     if not 0.0 <= c.req.intensity <= 1.0:
         raise BadInput(f"intensity {c.req.intensity} not in [0, 1]")
     if not c.req.object_id:
-        v, f = mesh_msg.to_arrays(c.req.mesh)
+        v, f = convert.mesh_arrays(c.req.mesh)
         if len(v) == 0 or len(f) == 0:
             raise BadInput("no object: give object_id or a non-empty mesh")
         if f.min() < 0 or f.max() >= len(v):
@@ -48,13 +49,13 @@ def check_close(c):
 def _object(a):
     """(vertices, faces, 4x4 pose) of the object to close on."""
     if not a.req.object_id:
-        v, f = mesh_msg.to_arrays(a.req.mesh)
-        return v, f, mesh_msg.pose_matrix(a.req.pose)
+        v, f = convert.mesh_arrays(a.req.mesh)
+        return v, f, convert.pose_matrix(a.req.pose)
     objects = a.read("objects")
     for obj in (objects.objects if objects else []):
         if obj.id == a.req.object_id:
-            v, f = mesh_msg.to_arrays(obj.mesh)
-            return v, f, mesh_msg.pose_matrix(obj.pose)
+            v, f = convert.mesh_arrays(obj.mesh)
+            return v, f, convert.pose_matrix(obj.pose)
     known = [o.id for o in objects.objects] if objects else []
     raise GenomError("fingm::unknown_object", f"no object {a.req.object_id!r} on /objmod/objects "
                      f"(known: {known})")
@@ -64,7 +65,7 @@ def _current(a):
     state = a.read("state")
     if state is None:
         raise GenomError("fingm::no_robot_state", "nothing received on the qarm state poster yet")
-    return joint_state.from_msg(a.ids.robot, state)
+    return convert.configuration(a.ids.robot, state)
 
 
 def _move(a, q):

@@ -18,15 +18,14 @@ import manifold3d
 import numpy as np
 import trimesh
 
-from .inertia import inertia
+from imap_core.errors import NamedError
+from imap_core.inertia import inertia
 
 coacd.set_log_level("error")
 
 
-class DecompositionError(ValueError):
-    def __init__(self, name: str, detail: str):
-        super().__init__(detail)
-        self.name, self.detail = name, detail
+class DecompositionError(NamedError):
+    pass
 
 
 def _manifold(mesh: trimesh.Trimesh) -> manifold3d.Manifold:

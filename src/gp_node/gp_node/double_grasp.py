@@ -16,6 +16,8 @@ import itertools
 import coal
 import numpy as np
 
+from imap_robots import collision
+
 from . import decomposition
 from .planner import Counts, plan
 from .reach import HandChecker, finger_joints
@@ -35,12 +37,8 @@ class Hands:
         return [(shape, coal.Transform3s(p[:3, :3].copy(), p[:3, 3].copy())) for shape, p in zip(side.shapes, poses)]
 
     def apart(self, grasp_a, grasp_b) -> bool:
-        req, res = coal.CollisionRequest(), coal.CollisionResult()
-        for (sa, ta), (sb, tb) in itertools.product(self._placed(self.sides[0], grasp_a), self._placed(self.sides[1], grasp_b)):
-            res.clear()
-            if coal.collide(sa, ta, sb, tb, req, res):
-                return False
-        return True
+        b = self._placed(self.sides[1], grasp_b)
+        return not any(collision.collides_any(sa, ta, b) for sa, ta in self._placed(self.sides[0], grasp_a))
 
 
 def component_pairs(mesh, levels: int = LEVELS):

@@ -8,7 +8,7 @@ import itertools
 
 import numpy as np
 
-from .inertia import Inertia, six_axes
+from imap_core.inertia import Inertia, six_axes
 
 
 def _rot(axis: int, angle: float) -> np.ndarray:

@@ -17,234 +17,87 @@
                                         no_partition };
       activity plan_double_grasp (IGP_op) { throws unknown_object, not_watertight, degenerate_mesh,
                                         no_double_grasp };
+
+Each activity waits (Pause) until ObjMod's poster holds the objects its request names, then its
+codel converts the request to arrays (the world model: world.py), makes one call of a plain
+function (planner, motions, placements, compatibility, decomposition) and converts the result
+to the reply (msgs.py). The plain functions raise imap_core's NamedError: `named` turns it into
+the request's exception, in this one place.
 """
 from __future__ import annotations
 
-import hashlib
+import functools
 import time
 from types import SimpleNamespace
 
 import numpy as np
-from geometry_msgs.msg import Point, Vector3
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from genom import ETHER, Activity, BadInput, Component, GenomError, Input, Poster, Task
-from imap_interfaces.msg import Grasp, GraspCounts, Objects, Placement
+from genom import ETHER, Activity, BadInput, Component, GenomError, Input, Pause, Poster, Task, convert
+from imap_interfaces.msg import Grasp, ObjectModel as ObjectModelMsg, Objects
 from imap_interfaces.srv import (CheckCompatibility, Decompose, PlanDoubleGrasp, PlanGrasp, PlanGraspSet, PlanPath,
                                  StablePlacements)
-from imap_robots import fingertip_placement, joint_state, load, mesh_msg
-from imap_robots import params as P
+from imap_core.errors import NamedError
+from imap_core.friction import DEFAULT_FRICTION
+from imap_robots import fingertip_placement, joint_state, load
 from imap_robots.scene import Scene
-from imap_robots.tool_line import offset_configuration, tool_line
 
-from . import decomposition, path_planning, placements, world
+from . import decomposition, motions, path_planning, placements
+from .checks import check, check_decompose, check_double, check_path, object_given
 from .compatibility import placing_configuration
 from .double_grasp import plan_double
-from .mesh_check import MeshError, checked_mesh
-from .nonconvex import METHODS, plan_by_parts
-from .planner import ObjectModel, with_linf
+from .msgs import counts_msg, grasp_msg, meshes_msg, path_msg, placement_msgs
+from .nonconvex import plan_by_parts
+from .planner import with_linf
+from .world import WorldModel
 
-APPROACH = 0.08   # m: straight pre-grasp approach along the tool's Z (plan_approach)
-LIFT = 0.05       # m: transfer paths lift the object this much first, lower it last
-PRESHAPE = (0.01, np.radians(12))   # fingers opened from the grasp for the approach (m, rad)
-
-DEFAULT_FRICTION = 0.5
 SET_SIZE = 20
+WORLD_WAIT = 5.0   # s a request waits for ObjMod's poster to hold the objects it names (a graph just started)
 
 
 def init(m):
-    return SimpleNamespace(models={}, notes={}, planners=world.Planners())
+    return SimpleNamespace(world=WorldModel())
 
 
-def _known_end_effector(name: str) -> None:
-    if name not in ("", *P.END_EFFECTORS):
-        raise BadInput(f"unknown end effector {name!r} (one of {', '.join(P.END_EFFECTORS)})")
+def named(codel):
+    """The plain functions' NamedError becomes the request's exception."""
+    @functools.wraps(codel)
+    def run(a):
+        try:
+            return codel(a)
+        except NamedError as e:
+            raise GenomError(e.name, e.detail) from None
+    return run
 
 
-def _object_given(r) -> None:
-    if not r.object_id and not r.mesh.triangles:
-        raise BadInput("no object: give object_id or a mesh")
-
-
-def check(c):
-    r = c.req
-    _known_end_effector(r.end_effector)
-    if r.friction < 0 or r.time_budget < 0:
-        raise BadInput("friction and time_budget must be >= 0")
-    _object_given(r)
-    if r.decomposition not in ("", *METHODS):
-        raise BadInput(f"unknown decomposition {r.decomposition!r} (one of {', '.join(METHODS)}, or none)")
-
-
-def _objects(a, *needed, wait: float = 5.0):
-    """ObjMod's poster, waiting a little for the objects a request names (a graph just started)."""
-    deadline = time.monotonic() + wait
-    while True:
+def waiting(*fields):
+    """The start codel: Pause until the poster holds the objects named by the request's `fields`
+    (or WORLD_WAIT s passed: the request then says which is unknown), then plan."""
+    def start(a):
+        since = a.local.__dict__.setdefault("since", time.monotonic())
         objects = a.read("objects")
         have = {o.id for o in objects.objects} if objects else set()
-        if all(n in have for n in needed if n) or time.monotonic() > deadline:
-            return objects
-        time.sleep(0.05)
+        if all(getattr(a.req, f) in have for f in fields if getattr(a.req, f)) or time.monotonic() - since > WORLD_WAIT:
+            return "plan"
+        return Pause("start")
+    return start
 
 
-def _model(ids, vertices, faces):
-    """The object's planning model (mass properties, ray caster, BVH), cached by mesh content."""
-    key = hashlib.sha1(np.ascontiguousarray(vertices, float).tobytes() +
-                       np.ascontiguousarray(faces, np.int64).tobytes()).hexdigest()
-    if key not in ids.models:
-        try:
-            mesh, note = checked_mesh(vertices, faces)
-        except MeshError as e:
-            raise GenomError(e.name, e.detail) from None
-        if len(ids.models) > 32:
-            ids.models.clear()
-        ids.models[key] = ObjectModel.build(mesh)
-        ids.notes[key] = note
-    return ids.models[key], ids.notes[key]
+def _known(objs, object_id) -> None:
+    if object_id not in objs:
+        raise GenomError("gp::unknown_object", f"no object {object_id!r} on /objmod/objects (known: {sorted(objs)})")
 
 
-def _problem(a):
-    """The object model, its pose, the obstacles and the start configuration of a request."""
-    r = a.req
-    objs = world.objects(_objects(a, r.object_id))
-    if r.object_id:
-        if r.object_id not in objs:
-            raise GenomError("gp::unknown_object", f"no object {r.object_id!r} on /objmod/objects "
-                             f"(known: {sorted(objs)})")
-        target = objs.pop(r.object_id)
-        v, f, pose = target.vertices, target.faces, target.pose
-    else:
-        v, f = mesh_msg.to_arrays(r.mesh)
-        pose = mesh_msg.pose_matrix(r.pose)
-    objs.update(world.objects(None, r.obstacles))
-    obstacles = [(k, o.vertices, o.faces, o.pose) for k, o in objs.items()]
-    robot = load(r.end_effector or "gripper3")
-    state = a.read("state")
-    start = None
-    if state is not None and not r.free_hand:
-        try:
-            start = joint_state.from_msg(robot, state)[robot.base_idx]
-        except ValueError:
-            start = None  # a state of another end effector: the base pose is still meaningful
-    model, note = _model(a.ids, v, f)
-    return robot, model, note, pose, obstacles, start
-
-
-def grasp_msg(robot, obj_id, g, free_hand) -> Grasp:
-    msg = Grasp(object_id=obj_id, end_effector=robot.end_effector,
-                grasp_frame=mesh_msg.matrix_pose(g.frame),
-                contacts=[Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in g.contacts],
-                normals=[Vector3(x=float(n[0]), y=float(n[1]), z=float(n[2])) for n in g.normals],
-                facets=[int(k) for k in g.faces], quality=g.quality, quality_l1=g.quality_l1,
-                quality_linf=g.quality_linf, penalty=g.penalty, force_closure=True)
-    if g.configuration is not None and not free_hand:
-        msg.configuration = joint_state.to_msg(robot, g.configuration)
-    return msg
-
-
-def counts_msg(c) -> GraspCounts:
-    s = c.seconds
-    return GraspCounts(generated=c.generated, within_stroke=c.within_stroke,
-                       force_closure=c.force_closure, collision_free=c.collision_free,
-                       reachable=c.reachable, seconds_generate=s.get("generate", 0.0),
-                       seconds_force_closure=s.get("force_closure", 0.0),
-                       seconds_quality=s.get("quality", 0.0), seconds_collision=s.get("collision", 0.0),
-                       seconds_reach=s.get("reach", 0.0), seconds_total=s.get("total", 0.0))
-
-
-def _search(a, collect):
-    r = a.req
-    robot, model, note, pose, obstacles, start = _problem(a)
-    mu = r.friction or DEFAULT_FRICTION
-    try:
-        grasps, counts, parts = plan_by_parts(robot, model, pose, obstacles, method=r.decomposition,
-                                              free_hand=r.free_hand, seed=r.seed, collect=collect,
-                                              friction=mu, time_budget=r.time_budget, start=start)
-    except decomposition.DecompositionError as e:
-        raise GenomError(e.name, f"decomposing the object (no grasp on it whole): {e.detail}") from None
-    a.rep.counts = counts_msg(counts)
-    a.rep.counts.components = parts
-    if grasps and parts:
-        note = "; ".join(x for x in (note, f"grasps on its components ({r.decomposition}, {parts} tried)") if x)
-    if not grasps:
-        if counts.collision_free and not r.free_hand:
-            raise GenomError("gp::unreachable", f"no collision-free robot configuration reaches "
-                             f"the grasps: {counts.summary()}")
-        raise GenomError("gp::no_grasp", f"{counts.summary()}" + (f" ({note})" if note else ""))
-    a.rep.detail = note
-    return robot, model, pose, grasps, mu
-
-
-def plan_grasp(a):
-    robot, model, pose, grasps, mu = _search(a, a.req.max_grasps or SET_SIZE)
-    best = grasps[0]
-    if a.req.plan_approach and not a.req.free_hand:  # the best grasp with an approach path
-        best, a.rep.approach = _approach(a, robot, grasps)
-        a.write("path", a.rep.approach)
-    best = with_linf(model, pose, best, mu)
-    if best.configuration is not None:  # thesis 3.6: the fingers closed until contact
-        q, _ = fingertip_placement.close(robot, best.configuration, model.mesh.vertices,
-                                         model.mesh.faces, pose)
-        best.configuration = q
-    a.rep.grasp = grasp_msg(robot, a.req.object_id, best, a.req.free_hand)
-    a.write("grasp", a.rep.grasp)
-    return ETHER
-
-
-def _approach(a, robot, grasps):
-    """The first ranked grasp with a collision-free path from the current configuration to it,
-    ending with a straight approach along the tool's Z."""
-    start = _current(a, robot)
-    objs = world.objects(a.read("objects"), a.req.obstacles)
-    if not a.req.object_id:
-        objs["object"] = world.WorldObject(_inline_model(a.req.mesh, a.req.pose))
-    errors = []
-    for g in grasps[:5]:
-        goal = g.configuration.copy()
-        goal[robot.finger_idx] = start[robot.finger_idx]
-        planner = a.ids.planners.get(robot, objs, start, goal, fingers=start[robot.finger_idx])
-        goal[robot.finger_idx] = preshape(robot, g.configuration[robot.finger_idx])
-        try:
-            res = path_planning.plan_with_ends(planner, start, goal, goal_ends=_approach_ends(robot, start, goal, APPROACH),
-                                               time_budget=2.0)
-        except path_planning.PathError as e:
-            errors.append(e.name)
-            continue
-        return g, path_msg(robot, res.path)
-    raise GenomError("gp::no_path", f"no approach path to the {min(5, len(grasps))} best grasps: {errors}")
-
-
-def preshape(robot, fingers):
-    """The fingers opened a little from their grasp values, for the last straight approach."""
-    if robot.end_effector == "gripper3":
-        return np.clip(fingers + PRESHAPE[0], *P.GRIPPER3_STROKE)
-    inner = np.clip(fingers[[2, 4, 6]] - PRESHAPE[1], *P.BH_INNER_RANGE)
-    return robot.barrett_joints(fingers[0], inner)
-
-
-def _approach_ends(robot, start, goal, distance):
-    """Pre-grasp (tool `distance` back along its Z, start fingers), fingers pre-shaped there, then
-    the tool in a straight line (configurations 1 cm apart) to the goal."""
-    line = _line_from(robot, goal, -distance * robot.frame_pose(goal, "tool")[:3, 2])
-    if line is None:
-        return [None]
-    line = line[::-1][:-1]             # pre-grasp ... up to the goal (excluded)
-    pre_open = line[0].copy()
-    pre_open[robot.finger_idx] = start[robot.finger_idx]
-    return [pre_open, *line]
-
-
-def _line_from(robot, q, offset):
-    """Configurations from q (first) moving the tool by `offset` (world) in a straight line, or None."""
-    end = offset_configuration(robot, q, offset)
-    return None if end is None else tool_line(robot, q, end)
-
-
-def _inline_model(mesh, pose):
-    from imap_interfaces.msg import ObjectModel as ObjectModelMsg
-
-    return ObjectModelMsg(id="object", mesh=mesh, pose=pose)
+def _target(a, objs, object_id, mesh=None, pose=None):
+    """(planning model, repair note, 4x4 pose) of the request's object: ObjMod's (by id, taken
+    out of `objs`) or the request's mesh at `pose`."""
+    if not object_id:
+        model, note = a.ids.world.mesh_model(*convert.mesh_arrays(mesh))
+        return model, note, (np.eye(4) if pose is None else convert.pose_matrix(pose))
+    _known(objs, object_id)
+    o = objs.pop(object_id)
+    return (*a.ids.world.model(o), o.pose)
 
 
 def _current(a, robot, msg=None):
@@ -253,79 +106,108 @@ def _current(a, robot, msg=None):
     q = robot.neutral()
     if state is not None:
         try:
-            q = joint_state.from_msg(robot, state)
+            q = convert.configuration(robot, state)
         except ValueError:
-            pass
+            pass  # a state of another end effector
     if msg is not None and msg.name:
         try:
-            q = joint_state.from_msg(robot, msg, q)
+            q = convert.configuration(robot, msg, q)
         except ValueError as e:
             raise BadInput(str(e)) from None
     return q
 
 
-def path_msg(robot, path) -> JointTrajectory:
-    from trajectory_msgs.msg import JointTrajectoryPoint
-
-    return JointTrajectory(joint_names=list(robot.names),
-                           points=[JointTrajectoryPoint(positions=[float(x) for x in q]) for q in path])
-
-
-def check_path(c):
-    r = c.req
-    _known_end_effector(r.end_effector)
-    if r.planner not in ("", *path_planning.PLANNERS):
-        raise GenomError("gp::unknown_planner", f"{r.planner!r} (one of {', '.join(path_planning.PLANNERS)})")
-    if min(r.time_budget, r.depart, r.approach, r.lift) < 0:
-        raise BadInput("time_budget, depart, approach and lift must be >= 0")
-    if not r.goal.name:
-        raise BadInput("no goal configuration")
-    if len(r.goal.name) != len(r.goal.position) or len(r.start.name) != len(r.start.position):
-        raise BadInput("joint names and positions differ in length")
+def _base(a, robot):
+    """The base pose of the current state, None if there is none (or it is another robot's)."""
+    state = a.read("state")
+    try:
+        return None if state is None else convert.configuration(robot, state)[robot.base_idx]
+    except ValueError:
+        return None
 
 
+def _search(a, collect):
+    """GP_op / SG_op's search: (robot, model, pose, world, grasps, friction)."""
+    r = a.req
+    objs = a.ids.world.update(a.read("objects"), r.obstacles)
+    model, note, pose = _target(a, dict(objs), r.object_id, r.mesh, r.pose)
+    robot = load(r.end_effector or "gripper3")
+    start = None if r.free_hand else _base(a, robot)
+    obstacles = [o.obstacle() for k, o in objs.items() if k != r.object_id]
+    mu = r.friction or DEFAULT_FRICTION
+    try:
+        grasps, counts, parts = plan_by_parts(robot, model, pose, obstacles, method=r.decomposition,
+                                              free_hand=r.free_hand, seed=r.seed, collect=collect,
+                                              friction=mu, time_budget=r.time_budget, start=start)
+    except decomposition.DecompositionError as e:
+        raise decomposition.DecompositionError(e.name, f"decomposing the object (no grasp on it whole): {e.detail}")
+    a.rep.counts = counts_msg(counts, parts)
+    if not grasps:
+        if counts.collision_free and not r.free_hand:
+            raise GenomError("gp::unreachable", f"no collision-free robot configuration reaches "
+                             f"the grasps: {counts.summary()}")
+        raise GenomError("gp::no_grasp", f"{counts.summary()}" + (f" ({note})" if note else ""))
+    if parts:
+        note = "; ".join(x for x in (note, f"grasps on its components ({r.decomposition}, {parts} tried)") if x)
+    a.rep.detail = note
+    return robot, model, pose, objs, grasps, mu
+
+
+@named
+def plan_grasp(a):
+    robot, model, pose, objs, grasps, mu = _search(a, a.req.max_grasps or SET_SIZE)
+    best = grasps[0]
+    if a.req.plan_approach and not a.req.free_hand:  # the best grasp with an approach path
+        start = _current(a, robot)
+        if not a.req.object_id:   # the request's object is an obstacle of the approach path
+            objs.update(a.ids.world.extra([ObjectModelMsg(id="object", mesh=a.req.mesh, pose=a.req.pose)]))
+        best, res = motions.approach_path(
+            lambda goal: a.ids.world.planners.get(robot, objs, start, goal, fingers=start[robot.finger_idx]),
+            robot, start, grasps)
+        a.rep.approach = path_msg(robot, res.path)
+        a.write("path", a.rep.approach)
+    best = with_linf(model, pose, best, mu)
+    if best.configuration is not None:  # thesis 3.6: the fingers closed until contact
+        best.configuration, _ = fingertip_placement.close(robot, best.configuration, model.mesh.vertices,
+                                                          model.mesh.faces, pose)
+    a.rep.grasp = grasp_msg(robot, a.req.object_id, best, a.req.free_hand)
+    a.write("grasp", a.rep.grasp)
+    return ETHER
+
+
+@named
+def plan_grasp_set(a):
+    robot, model, pose, objs, grasps, mu = _search(a, a.req.max_grasps or SET_SIZE)
+    a.rep.grasps = [grasp_msg(robot, a.req.object_id, g, a.req.free_hand) for g in grasps]
+    a.write("grasp", a.rep.grasps[0])
+    return ETHER
+
+
+@named
 def plan_path(a):
     r = a.req
     robot = load(r.end_effector or "gripper3")
     start = _current(a, robot, r.start if r.start.name else None)
-    goal = joint_state.from_msg(robot, r.goal, start) if r.goal.name else start
-    fingers_given = any(n in robot.finger_names for n in r.goal.name)
+    goal = convert.configuration(robot, r.goal, start)
     for name, q in (("start", start), ("goal", goal)):
         bad = joint_state.limit_violations(robot, np.arange(len(q)), q)
         if bad:
             raise BadInput(f"{name} out of the joint limits: {bad}")
-    objs = world.objects(_objects(a, r.holding), r.obstacles)
-    fingers = start[robot.finger_idx]
-    in_tool, ends = None, None
+    objs = a.ids.world.update(a.read("objects"), r.obstacles)
+    planners, fingers, in_tool, ends = a.ids.world.planners, start[robot.finger_idx], None, None
     if r.holding:
-        if r.holding not in objs:
-            raise GenomError("gp::unknown_object", f"no object {r.holding!r} (known: {sorted(objs)})")
-        in_tool = np.linalg.inv(robot.frame_pose(start, "tool")) @ objs[r.holding].pose
-        ends = a.ids.planners.get(robot, {k: o for k, o in objs.items() if k != r.holding}, start, goal,
-                                  fingers=fingers).checker
-    planner = a.ids.planners.get(robot, objs, start, goal, r.holding, in_tool, fingers)
-    up = np.array([0.0, 0.0, r.lift or (LIFT if r.holding else 0.0)])
-    start_ends, goal_ends = [], []
-    if r.depart or up[2]:
-        line = _line_from(robot, start, -r.depart * robot.frame_pose(start, "tool")[:3, 2] if r.depart else up)
-        start_ends = [None] if line is None else list(line[1:])
-    if r.approach:
-        if fingers_given:  # the approach with the fingers pre-shaped to the goal's
-            goal[robot.finger_idx] = preshape(robot, goal[robot.finger_idx])
-        else:
-            goal[robot.finger_idx] = start[robot.finger_idx]
-        goal_ends = _approach_ends(robot, start, goal, r.approach)
-    elif up[2]:
-        line = _line_from(robot, goal, up)
-        goal_ends = [None] if line is None else list(line[::-1][:-1])
-    if not r.approach:
-        goal[robot.finger_idx] = start[robot.finger_idx]
-    try:
-        res = path_planning.plan_with_ends(planner, start, goal, start_ends, goal_ends, ends,
-                                           planner=r.planner or "rrt_connect",
-                                           time_budget=r.time_budget or 5.0, seed=r.seed)
-    except path_planning.PathError as e:
-        raise GenomError(e.name, e.detail) from None
+        _known(objs, r.holding)
+        held = objs[r.holding]   # where ObjMod holds it, else where it is now relative to the tool
+        in_tool = held.in_tool if held.in_tool is not None else np.linalg.inv(robot.frame_pose(start, "tool")) @ held.pose
+        ends = planners.get(robot, {k: o for k, o in objs.items() if k != r.holding}, start, goal,
+                            fingers=fingers).checker   # the end segments: the object rests on its support
+    planner = planners.get(robot, objs, start, goal, r.holding, in_tool, fingers)
+    goal, start_ends, goal_ends = motions.ends(robot, start, goal, r.depart, r.approach,
+                                               r.lift or (motions.LIFT if r.holding else 0.0),
+                                               preshaped=any(n in robot.finger_names for n in r.goal.name))
+    res = path_planning.plan_with_ends(planner, start, goal, start_ends, goal_ends, ends,
+                                       planner=r.planner or "rrt_connect", time_budget=r.time_budget or 5.0,
+                                       seed=r.seed)
     a.rep.path = path_msg(robot, res.path)
     a.rep.planner, a.rep.seconds, a.rep.states = res.planner, res.seconds, len(res.path)
     a.rep.resolution, a.rep.length, a.rep.base_moves = res.resolution, res.length, res.base_moves
@@ -333,154 +215,92 @@ def plan_path(a):
     return ETHER
 
 
-def _object(a, object_id, inline_mesh=None):
-    objs = world.objects(_objects(a, object_id, getattr(a.req, "support_id", "")))
-    if object_id:
-        if object_id not in objs:
-            raise GenomError("gp::unknown_object", f"no object {object_id!r} (known: {sorted(objs)})")
-        o = objs[object_id]
-        v, f = o.vertices, o.faces
-    else:
-        v, f = mesh_msg.to_arrays(inline_mesh)
-    model, _ = _model(a.ids, v, f)
-    return objs, model
-
-
+@named
 def stable_placements(a):
     r = a.req
-    _object_given(r)
-    objs, model = _object(a, r.object_id, r.mesh)
+    object_given(r)
+    objs = a.ids.world.update(a.read("objects"))
+    model, _, _ = _target(a, dict(objs), r.object_id, r.mesh)
     support = objs.get(r.support_id)
     if support is None:
         raise GenomError("gp::unknown_support", f"no support {r.support_id!r} (known: "
                          f"{sorted(k for k, o in objs.items() if o.fixed)})")
-    top, polygon = placements.support_top(support.world_vertices())
-    xy = (r.near.x, r.near.y) if (r.near.x or r.near.y) else tuple(polygon.mean(0))
-    others = [(k, o.vertices, o.faces, o.pose) for k, o in objs.items() if k not in (r.object_id, r.support_id)]
-    clear = _obstacle_check(others)
-    out = []
-    for p in placements.stable_placements(model.mesh, model.inertia.center):
-        pose = placements.placement_pose(model.mesh, p, top, xy, r.yaw)
-        hull = model.mesh.convex_hull.vertices @ pose[:3, :3].T + pose[:3, 3]
-        foot = hull[hull[:, 2] < top + 1e-4, :2]
-        if not placements.inside_polygon(foot, polygon) or not clear(model, pose):
-            continue
-        out.append(Placement(object_id=r.object_id, support_id=r.support_id, pose=mesh_msg.matrix_pose(pose),
-                             face=p.face, margin=p.margin))
-        if r.max_placements and len(out) >= r.max_placements:
-            break
-    if not out:
+    others = [(o.bvh, o.transform()) for k, o in objs.items() if k not in (r.object_id, r.support_id)]
+    xy = (r.near.x, r.near.y) if (r.near.x or r.near.y) else None
+    placed = placements.free_placements(model.mesh, model.inertia.center, model.bvh, support.world_vertices(),
+                                        xy, r.yaw, others, r.max_placements)
+    if not placed:
+        top, polygon = placements.support_top(support.world_vertices())
+        x, y = xy or tuple(polygon.mean(0))
         raise GenomError("gp::no_placement", f"no stable placement of {r.object_id or 'the object'} on "
-                         f"{r.support_id} at ({xy[0]:.3f}, {xy[1]:.3f})")
-    a.rep.placements = out
+                         f"{r.support_id} at ({x:.3f}, {y:.3f})")
+    a.rep.placements = placement_msgs(r.object_id, r.support_id, placed)
     return ETHER
 
 
-def _obstacle_check(others):
-    """f(model, pose) -> True if the object at pose is free of the other objects (coal)."""
-    import coal
-
-    from imap_robots import collision
-
-    geoms = [(collision.mesh_bvh(v, f), collision.transform(p)) for _, v, f, p in others]
-
-    def free(model, pose):
-        tf = collision.transform(pose)
-        for g, gtf in geoms:
-            if coal.collide(model.bvh, tf, g, gtf, coal.CollisionRequest(), coal.CollisionResult()):
-                return False
-        return True
-    return free
-
-
+@named
 def check_compatibility(a):
     r = a.req
     robot = load(r.grasp.end_effector or "gripper3")
-    objs, model = _object(a, r.object_id)
-    held = objs[r.object_id]
+    objs = a.ids.world.update(a.read("objects"))
+    _known(objs, r.object_id)
+    held = objs.pop(r.object_id)
     if not r.grasp.configuration.name:
         raise BadInput("the grasp has no robot configuration (plan it with free_hand false)")
-    q_grasp = joint_state.from_msg(robot, r.grasp.configuration)
-    grasp_in_object = np.linalg.inv(held.pose) @ mesh_msg.pose_matrix(r.grasp.grasp_frame)
-    target = mesh_msg.pose_matrix(r.target)
-    in_tool = np.linalg.inv(grasp_in_object)
-    others = [(k, o.vertices, o.faces, o.pose) for k, o in objs.items() if k != r.object_id]
-    scene = Scene(robot, others, attached=(r.object_id, held.vertices, held.faces, in_tool))
-    state = a.read("state")
-    start_base = _current(a, robot)[robot.base_idx] if state is not None else None
-    q, tool = placing_configuration(robot, scene, grasp_in_object, target, q_grasp[robot.finger_idx],
-                                    seed=r.seed, start_base=start_base)
-    a.rep.tool_frame = mesh_msg.matrix_pose(tool)
+    q_grasp = convert.configuration(robot, r.grasp.configuration)
+    grasp_in_object = np.linalg.inv(held.pose) @ convert.pose_matrix(r.grasp.grasp_frame)
+    scene = Scene(robot, [(k, o.solid, None, o.pose) for k, o in objs.items()],
+                  attached=(r.object_id, held.bvh, None, np.linalg.inv(grasp_in_object)))
+    start_base = _current(a, robot)[robot.base_idx] if a.read("state") is not None else None
+    q, tool = placing_configuration(robot, scene, grasp_in_object, convert.pose_matrix(r.target),
+                                    q_grasp[robot.finger_idx], seed=r.seed, start_base=start_base)
+    a.rep.tool_frame = convert.pose_msg(tool)
     if q is None:
         raise GenomError("gp::incompatible", f"no collision-free robot configuration holds "
                          f"{r.object_id} with this grasp at the target")
-    a.rep.configuration = joint_state.to_msg(robot, q)
+    a.rep.configuration = convert.joint_state(robot, q)
     return ETHER
 
 
-def check_decompose(c):
-    r = c.req
-    _object_given(r)
-    if r.method not in ("", *METHODS):
-        raise BadInput(f"unknown method {r.method!r} (one of {', '.join(METHODS)})")
-    if not -1 <= r.axis <= 2 or r.threshold < 0:
-        raise BadInput(f"axis {r.axis} (-1, 0, 1 or 2) or threshold {r.threshold} (>= 0) out of range")
-
-
+@named
 def decompose(a):
     t0 = time.perf_counter()
     r = a.req
-    _, model = _object(a, r.object_id, r.mesh)
-    try:
-        if r.method == "approximate_convex":
-            parts = decomposition.approximate_convex(model.mesh, r.threshold or 0.05)
-        else:
-            pairs = decomposition.inertial_axes_pairs(model.mesh)
-            parts = [p for pair in (pairs if r.axis < 0 else [pairs[r.axis]]) for p in pair]
-    except decomposition.DecompositionError as e:
-        raise GenomError(e.name, e.detail) from None
-    a.rep.parts = [mesh_msg.from_arrays(p.vertices, p.faces) for p in parts]
-    a.rep.volumes = [float(p.volume) for p in parts]
+    model, _, _ = _target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh)
+    if r.method == "approximate_convex":
+        parts = decomposition.approximate_convex(model.mesh, r.threshold or 0.05)
+    else:
+        pairs = decomposition.inertial_axes_pairs(model.mesh)
+        parts = [p for pair in (pairs if r.axis < 0 else [pairs[r.axis]]) for p in pair]
+    a.rep.parts, a.rep.volumes = meshes_msg(parts), [float(p.volume) for p in parts]
     a.rep.concavity = decomposition.concavity(model.mesh)
     a.rep.seconds = time.perf_counter() - t0
     return ETHER
 
 
-def check_double(c):
-    r = c.req
-    _known_end_effector(r.end_effector)
-    _known_end_effector(r.second_end_effector)
-    if r.friction < 0:
-        raise BadInput("friction must be >= 0")
-    _object_given(r)
-
-
+@named
 def plan_double_grasp(a):
     r = a.req
-    objs, model = _object(a, r.object_id, r.mesh)
-    pose = objs[r.object_id].pose if r.object_id else mesh_msg.pose_matrix(r.pose)
+    model, _, pose = _target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh, r.pose)
     giver = load(r.end_effector or "gripper3")
     receiver = load(r.second_end_effector or giver.end_effector)
     mu = r.friction or DEFAULT_FRICTION
     try:
         first, second, parts, tried, counts = plan_double(giver, receiver, model, pose, friction=mu, seed=r.seed)
     except decomposition.DecompositionError as e:
-        raise GenomError(e.name, f"decomposing the object: {e.detail}") from None
+        raise decomposition.DecompositionError(e.name, f"decomposing the object: {e.detail}")
     a.rep.pairs_tried, a.rep.counts = tried, counts_msg(counts)
     if first is None:
         raise GenomError("gp::no_double_grasp", f"no pair of components of {tried} gave two grasps with the hands "
                          f"apart: {counts.summary()}")
     a.rep.first = grasp_msg(giver, r.object_id, with_linf(model, pose, first, mu), True)
     a.rep.second = grasp_msg(receiver, r.object_id, with_linf(model, pose, second, mu), True)
-    a.rep.components = [mesh_msg.from_arrays(p.vertices, p.faces) for p in parts]
+    a.rep.components = meshes_msg(parts)
     return ETHER
 
 
-def plan_grasp_set(a):
-    robot, model, pose, grasps, mu = _search(a, a.req.max_grasps or SET_SIZE)
-    a.rep.grasps = [grasp_msg(robot, a.req.object_id, g, a.req.free_hand) for g in grasps]
-    a.write("grasp", a.rep.grasps[0])
-    return ETHER
+def _codels(plan, *fields):
+    return {"start": waiting(*fields), "plan": plan}
 
 
 component = Component(
@@ -493,26 +313,26 @@ component = Component(
     services=[
         Activity("plan_grasp", PlanGrasp, task="planner", validate=check,
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_grasp", "unreachable"],
-                 codels={"start": plan_grasp}),
+                 codels=_codels(plan_grasp, "object_id")),
         Activity("plan_grasp_set", PlanGraspSet, task="planner", validate=check,
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_grasp", "unreachable"],
-                 codels={"start": plan_grasp_set}),
+                 codels=_codels(plan_grasp_set, "object_id")),
         Activity("plan_path", PlanPath, task="planner", validate=check_path,
                  throws=["unknown_object", "unknown_planner", "start_in_collision", "goal_in_collision",
                          "no_path"],
-                 codels={"start": plan_path}),
+                 codels=_codels(plan_path, "holding")),
         Activity("stable_placements", StablePlacements, task="planner",
                  throws=["unknown_object", "unknown_support", "no_placement"],
-                 codels={"start": stable_placements}),
+                 codels=_codels(stable_placements, "object_id", "support_id")),
         Activity("check_compatibility", CheckCompatibility, task="planner",
                  throws=["unknown_object", "incompatible"],
-                 codels={"start": check_compatibility}),
+                 codels=_codels(check_compatibility, "object_id")),
         Activity("plan_double_grasp", PlanDoubleGrasp, task="planner", validate=check_double,
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_double_grasp"],
-                 codels={"start": plan_double_grasp}),
+                 codels=_codels(plan_double_grasp, "object_id")),
         Activity("decompose", Decompose, task="planner", validate=check_decompose,
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_partition"],
-                 codels={"start": decompose}),
+                 codels=_codels(decompose, "object_id")),
     ],
 )
 

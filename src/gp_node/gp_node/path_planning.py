@@ -27,6 +27,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from imap_core.errors import NamedError
 from imap_robots.base import turn_drive_turn, wrap
 
 from .roadmap import Roadmap
@@ -44,10 +45,8 @@ ou.setLogLevel(ou.LOG_WARN)
 ou.RNG.setSeed(1)
 
 
-class PathError(Exception):
-    def __init__(self, name: str, detail: str):
-        super().__init__(f"{name}: {detail}")
-        self.name, self.detail = name, detail
+class PathError(NamedError):
+    pass
 
 
 @dataclass

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import trimesh
 
+from imap_robots import collision
+
 MIN_TILT = np.radians(10.0)   # rad: a placement tipping at a smaller tilt is not stable
 
 
@@ -73,16 +75,17 @@ def support_top(vertices_world: np.ndarray, tol: float = 1e-3):
     return float(z), vertices_world[vertices_world[:, 2] > z - tol, :2]
 
 
-def placement_pose(mesh, placement: Placement, top_z: float, xy, yaw: float = 0.0, clearance: float = 0.0):
-    """The object pose (4x4 world) resting on the plane z = top_z with its projected mass centre at
-    `xy`, rotated by `yaw` about the vertical."""
+def placement_pose(mesh, placement: Placement, top_z: float, xy, yaw: float = 0.0, clearance: float = 0.0,
+                   center=None):
+    """The object pose (4x4 world) resting on the plane z = top_z with its projected mass centre
+    (`center`, object frame: the mesh's by default) at `xy`, rotated by `yaw` about the vertical."""
     c, s = np.cos(yaw), np.sin(yaw)
     Rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
     R = Rz @ placement.rotation
     v = mesh.convex_hull.vertices @ R.T
     pose = np.eye(4)
     pose[:3, :3] = R
-    com = R @ np.asarray(mesh.center_mass, float)
+    com = R @ np.asarray(mesh.center_mass if center is None else center, float)
     pose[:3, 3] = (xy[0] - com[0], xy[1] - com[1], top_z - v[:, 2].min() + clearance)
     return pose
 
@@ -93,3 +96,24 @@ def inside_polygon(points2: np.ndarray, polygon2: np.ndarray, tol: float = 1e-9)
 
     eq = ConvexHull(polygon2).equations
     return bool(((points2 @ eq[:, :2].T + eq[:, 2]) <= tol).all())
+
+
+def free_placements(mesh, center, shape, support_vertices, xy=None, yaw: float = 0.0, obstacles=(),
+                    count: int = 0) -> list[tuple[Placement, np.ndarray]]:
+    """SP_op: the stable placements (with their 4x4 world poses) of the object (`mesh`, mass
+    centre `center`, coal geometry `shape`) on the support (world vertices) at `xy` (the support's
+    middle by default), whose footprint lies on the support's top and which are free of
+    `obstacles` [(coal geometry, coal transform)]; largest margin first, at most `count` (0: all)."""
+    top, polygon = support_top(support_vertices)
+    xy = tuple(polygon.mean(0)) if xy is None else xy
+    out = []
+    for p in stable_placements(mesh, center):
+        pose = placement_pose(mesh, p, top, xy, yaw, center=center)
+        hull = mesh.convex_hull.vertices @ pose[:3, :3].T + pose[:3, 3]
+        foot = hull[hull[:, 2] < top + 1e-4, :2]
+        if not inside_polygon(foot, polygon) or collision.collides_any(shape, collision.transform(pose), obstacles):
+            continue
+        out.append((p, pose))
+        if count and len(out) >= count:
+            break
+    return out

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
+from imap_core.inertia import Inertia, inertia
 from imap_robots import collision
 from imap_robots.scene import Scene
 
@@ -23,7 +24,6 @@ from . import barrett, gripper3
 from .force_closure import li_force_closure, primitive_wrenches
 from .frames import grasp_frames, support_frame_batches
 from .hand_obstacles import COLLIDES, UNKNOWN
-from .inertia import Inertia, inertia
 from .l1_batch import l1_qualities
 from .quality import facet_penalty, linf_quality
 from .raycast import Caster
@@ -79,8 +79,11 @@ class ObjectModel:
     bvh: object
 
     @classmethod
-    def build(cls, mesh):
-        return cls(mesh, *_axes_and_extents(mesh), Caster(mesh), collision.mesh_bvh(mesh.vertices, mesh.faces))
+    def build(cls, mesh, mass_properties: Inertia | None = None, bvh=None):
+        """`mass_properties`, `bvh`: those published or built with the mesh already (ObjMod's,
+        gp_node.world's), else computed here."""
+        return cls(mesh, *_axes_and_extents(mesh, mass_properties), Caster(mesh),
+                   collision.mesh_bvh(mesh.vertices, mesh.faces) if bvh is None else bvh)
 
     def part(self, mesh) -> "ObjectModel":
         """A component of this object (thesis Alg. 15) as the source of grasp frames: its own
@@ -88,9 +91,9 @@ class ObjectModel:
         return ObjectModel(mesh, *_axes_and_extents(mesh), self.caster, self.bvh)
 
 
-def _axes_and_extents(mesh) -> tuple[Inertia, np.ndarray]:
-    """The mesh's inertial properties and its sizes along its principal axes."""
-    inert = inertia(mesh)
+def _axes_and_extents(mesh, inert: Inertia | None = None) -> tuple[Inertia, np.ndarray]:
+    """The mesh's inertial properties (computed unless given) and its sizes along its principal axes."""
+    inert = inertia(mesh) if inert is None else inert
     local = (mesh.vertices - inert.center) @ inert.axes
     return inert, local.max(0) - local.min(0)
 

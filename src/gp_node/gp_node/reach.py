@@ -95,11 +95,8 @@ class HandChecker:
                 continue
             rel = self.placements(finger_joints(self.robot, fingers, margin))
             for g, t in zip(self.shapes, rel):
-                tf = collision.transform(frame_world @ t)
-                for obj, obj_tf in others:
-                    res = coal.CollisionResult()
-                    if coal.collide(g, tf, obj, obj_tf, req, res):
-                        return False
+                if collision.collides_any(g, collision.transform(frame_world @ t), others, req):
+                    return False
         return True
 
 

@@ -1,40 +1,130 @@
-"""The world gP plans in, read from ObjMod's poster (/objmod/objects) and a request's extra
-obstacles: object meshes with their world poses, collision scenes built once per world state and
-kept (with their path planners and PRM roadmaps) while the world does not change."""
+"""gP's world model (pinocchio's rule applied to the world: describe once, scratch data per
+query): ObjMod's objects (/objmod/objects) converted, and their planning models, BVHs, hulls
+and path-planning scenes built, once per (id, revision); a new poster only moves them. ObjMod
+checked the meshes and published their mass properties: gP takes both as they are. A request's
+inline mesh or extra obstacles have no revision: their key is a digest of their arrays.
+"""
 from __future__ import annotations
 
 import hashlib
+from functools import cached_property
 
 import numpy as np
+import trimesh
 
-from imap_robots import mesh_msg
+from genom import convert
+from imap_core.inertia import given
+from imap_core.mesh_check import checked_mesh
+from imap_robots import collision
 from imap_robots.scene import Scene
 
 from .path_planning import PathPlanner
+from .planner import ObjectModel
+
+KEEP = 32   # planning models kept (of objects no longer in the world, or inline meshes)
+
+
+def digest(vertices, faces) -> str:
+    return hashlib.sha1(np.ascontiguousarray(vertices, float).tobytes() +
+                        np.ascontiguousarray(faces, np.int64).tobytes()).hexdigest()
 
 
 class WorldObject:
-    def __init__(self, msg):
-        self.msg, self.id, self.fixed = msg, msg.id, msg.fixed
-        self.vertices, self.faces = mesh_msg.to_arrays(msg.mesh)
-        self.pose = mesh_msg.pose_matrix(msg.pose)
+    """One object: its mesh arrays (object frame), described once; its pose from the last poster."""
+
+    def __init__(self, msg, vertices=None, faces=None):
+        self.id, self.fixed, self.revision = msg.id, msg.fixed, msg.revision
+        if vertices is None:
+            vertices, faces = convert.mesh_arrays(msg.mesh)
+        self.vertices, self.faces = vertices, faces
+        self.key = (self.id, self.revision) if self.revision else digest(vertices, faces)
+        self.msg = msg
+        self.place(msg)
+
+    def place(self, msg) -> None:
+        """The pose (and, held, the pose in the tool frame) of a newer poster."""
+        self.msg, self.pose = msg, convert.pose_matrix(msg.pose)
+        self.in_tool = convert.pose_matrix(msg.pose_in_tool) if msg.attached else None
 
     def world_vertices(self) -> np.ndarray:
         return self.vertices @ self.pose[:3, :3].T + self.pose[:3, 3]
 
-    def key(self) -> bytes:
-        return (self.id.encode() + np.ascontiguousarray(self.pose).tobytes() +
-                np.float64(len(self.vertices)).tobytes() +
-                np.ascontiguousarray(self.vertices[:16]).tobytes())
+    @cached_property
+    def bvh(self):
+        return collision.mesh_bvh(self.vertices, self.faces)
+
+    @cached_property
+    def solid(self):
+        """Its collision geometry as an obstacle (a convex hull, or its BVH: collision.solid)."""
+        return collision.solid(self.vertices, self.faces)
+
+    def transform(self):
+        return collision.transform(self.pose)
+
+    def obstacle(self):
+        return self.id, self.vertices, self.faces, self.pose
 
 
-def objects(poster, extra=()) -> dict[str, WorldObject]:
-    out = {}
-    for k, m in enumerate(list(poster.objects if poster else []) + list(extra)):
-        o = WorldObject(m)
-        if len(o.vertices) and len(o.faces):
-            out[o.id or f"obstacle{k}"] = o
-    return out
+class WorldModel:
+    """ObjMod's world as gP plans in it; `builds` counts the planning models built."""
+
+    def __init__(self, keep_planners: int = 4):
+        self.objects: dict[str, WorldObject] = {}
+        self.models: dict = {}          # WorldObject.key or digest -> (ObjectModel, note)
+        self.builds = 0
+        self.planners = Planners(keep_planners)
+
+    def update(self, poster, extra=()) -> dict[str, WorldObject]:
+        """The world of a request: the poster's objects (converted again only when their
+        (id, revision) changed) and a request's extra obstacles (converted)."""
+        current = {}
+        for m in poster.objects if poster else []:
+            o = self.objects.get(m.id)
+            if o is None or not m.revision or o.revision != m.revision or len(o.vertices) != len(m.mesh.vertices):
+                o = WorldObject(m)
+            else:
+                o.place(m)
+            if len(o.vertices) and len(o.faces):
+                current[o.id] = o
+        self.objects = current
+        return {**current, **self.extra(extra, len(current))}
+
+    @staticmethod
+    def extra(msgs, first: int = 0) -> dict[str, WorldObject]:
+        """A request's objects (ObjectModel messages), converted; unnamed ones numbered."""
+        out = {}
+        for k, m in enumerate(msgs):
+            o = WorldObject(m)
+            if len(o.vertices) and len(o.faces):
+                out[o.id or f"obstacle{first + k}"] = o
+        return out
+
+    def model(self, o: WorldObject) -> tuple[ObjectModel, str]:
+        """The planning model of an object of the poster: ObjMod's checked mesh and mass properties."""
+        if o.key not in self.models:
+            m = o.msg
+            if not m.revision or m.mass <= 0:   # not ObjMod's (a request's obstacle): checked here
+                return self.mesh_model(o.vertices, o.faces)
+            mesh = trimesh.Trimesh(o.vertices, o.faces, process=False)
+            c, axes = m.center_of_mass, np.array([[a.x, a.y, a.z] for a in m.principal_axes]).T
+            props = given(o.vertices, mesh.volume, m.mass, (c.x, c.y, c.z), m.inertia, axes,
+                          m.principal_moments)
+            self._keep(o.key, ObjectModel.build(mesh, props, o.bvh), "")
+        return self.models[o.key]
+
+    def mesh_model(self, vertices, faces) -> tuple[ObjectModel, str]:
+        """The planning model of a request's mesh: checked (MeshError), keyed by its digest."""
+        key = digest(vertices, faces)
+        if key not in self.models:
+            mesh, note = checked_mesh(vertices, faces)
+            self._keep(key, ObjectModel.build(mesh), note)
+        return self.models[key]
+
+    def _keep(self, key, model, note) -> None:
+        self.builds += 1
+        if len(self.models) >= KEEP:
+            self.models.pop(next(iter(self.models)))
+        self.models[key] = (model, note)
 
 
 def base_bounds(world: dict, *configs, margin: float = 1.5):
@@ -46,7 +136,8 @@ def base_bounds(world: dict, *configs, margin: float = 1.5):
 
 class Planners:
     """Path planners per (robot, world, held object, fingers): a scene and its roadmaps live as long
-    as the world they were built for is the current one (a few are kept)."""
+    as the world they were built for is the current one (a few are kept). The world is its
+    objects' keys and poses."""
 
     def __init__(self, keep: int = 4):
         self.cache, self.keep = {}, keep
@@ -55,7 +146,7 @@ class Planners:
         obstacles = {k: o for k, o in world.items() if k != holding}
         h = hashlib.sha1(robot.end_effector.encode() + holding.encode())
         for k in sorted(obstacles):
-            h.update(obstacles[k].key())
+            h.update(repr((k, obstacles[k].key)).encode() + np.ascontiguousarray(obstacles[k].pose).tobytes())
         if holding:
             h.update(np.ascontiguousarray(np.round(in_tool, 6)).tobytes())
         h.update(np.ascontiguousarray(np.round(fingers, 6)).tobytes())
@@ -63,10 +154,8 @@ class Planners:
         if key not in self.cache:
             attached = None
             if holding:
-                held = world[holding]
-                attached = (holding, held.vertices, held.faces, in_tool)
-            scene = Scene(robot, [(k, o.vertices, o.faces, o.pose) for k, o in obstacles.items()],
-                          attached=attached)
+                attached = (holding, world[holding].bvh, None, in_tool)
+            scene = Scene(robot, [(k, o.solid, None, o.pose) for k, o in obstacles.items()], attached=attached)
             if len(self.cache) >= self.keep:
                 self.cache.pop(next(iter(self.cache)))
             self.cache[key] = PathPlanner(robot, scene, base_bounds(world, start, goal))

@@ -23,11 +23,6 @@ RECORDED = ("/imap/pick_and_place/_service_event", "/imap/state", "/qarm/state",
             "/gp/plan_path/_service_event", "/xarm/track_path/_service_event")   # waited for
 
 
-def _angle(p, q) -> float:
-    a, b = p.orientation, q.orientation
-    return 2 * math.acos(min(1.0, abs(a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w)))
-
-
 def _distance(p, q) -> float:
     a, b = p.position, q.position
     return math.dist((a.x, a.y, a.z), (b.x, b.y, b.z))
@@ -122,7 +117,11 @@ def run(args) -> int:
         print(f"{c.state:<14} {c.name:<8} {str(c.flag).lower():<5} {c.seconds:7.2f}  {note[:90]}")
     planning = sum(c.seconds for c in rep.calls if c.name in PLANNING)
     motion = sum(c.seconds for c in rep.calls if c.name not in PLANNING)
-    d, ang = _distance(rep.final_pose, rep.target_pose), _angle(rep.final_pose, rep.target_pose)
+    from genom.convert import quaternion
+    from imap_core.poses import quaternion_angle
+
+    d = _distance(rep.final_pose, rep.target_pose)
+    ang = quaternion_angle(quaternion(rep.final_pose), quaternion(rep.target_pose))
     ok = rep.success and d <= POS_TOL and ang <= ANGLE_TOL and all(c.flag for c in rep.calls if c.name != "choose")
     wall = time.monotonic() - t0
     p = rep.final_pose.position

@@ -49,14 +49,20 @@ def geometry_ids(robot, joint_names) -> list[int]:
     return [i for i, g in enumerate(robot.geom.geometryObjects) if g.parentJoint in joints]
 
 
-def collides(robot, data, geom_ids, obj, obj_tf) -> bool:
-    req, res = coal.CollisionRequest(), coal.CollisionResult()
-    for i in geom_ids:
-        res.clear()
-        g = robot.geom.geometryObjects[i].geometry
-        if coal.collide(g, pin_to_coal(data.geom.oMg[i]), obj, obj_tf, req, res):
+def collides_any(shape, tf: coal.Transform3s, others, request=None) -> bool:
+    """`shape` (a coal geometry at transform `tf`) collides with one of `others`, a list of
+    (coal geometry, coal transform): the one "shape against a list of shapes" loop."""
+    req = request or coal.CollisionRequest()
+    for g, gtf in others:
+        if coal.collide(shape, tf, g, gtf, req, coal.CollisionResult()):
             return True
     return False
+
+
+def collides(robot, data, geom_ids, obj, obj_tf) -> bool:
+    """The robot's geometries geom_ids (placed in data) collide with `obj` at obj_tf."""
+    return collides_any(obj, obj_tf, [(robot.geom.geometryObjects[i].geometry, pin_to_coal(data.geom.oMg[i]))
+                                      for i in geom_ids])
 
 
 def nearest(robot, data, geom_ids, obj, obj_tf):

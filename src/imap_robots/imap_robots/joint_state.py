@@ -1,32 +1,12 @@
-"""Whole-robot configurations as sensor_msgs/JointState (names: base_x, base_y, base_theta,
-j1..j6, finger joints), and back."""
+"""Whole-robot configurations by joint name (base_x, base_y, base_theta, j1..j6, finger joints):
+indices and limits. The JointState messages themselves are genom.convert's."""
 from __future__ import annotations
 
 import numpy as np
-from builtin_interfaces.msg import Time
-from sensor_msgs.msg import JointState
 
 
 class UnknownJoint(ValueError):
     pass
-
-
-def stamp(seconds: float) -> Time:
-    sec = int(np.floor(seconds))
-    return Time(sec=sec, nanosec=int(round((seconds - sec) * 1e9)) % 1_000_000_000)
-
-
-def seconds(t: Time) -> float:
-    return t.sec + t.nanosec * 1e-9
-
-
-def to_msg(robot, q, qd=None, t: float | None = None) -> JointState:
-    msg = JointState(name=list(robot.names), position=[float(x) for x in q])
-    if qd is not None:
-        msg.velocity = [float(x) for x in qd]
-    if t is not None:
-        msg.header.stamp = stamp(t)
-    return msg
 
 
 def indices(robot, names) -> np.ndarray:
@@ -37,15 +17,6 @@ def indices(robot, names) -> np.ndarray:
     if len(set(names)) != len(names):
         raise UnknownJoint(f"repeated joint names in {list(names)}")
     return np.array([robot.index[n] for n in names], dtype=int)
-
-
-def from_msg(robot, msg: JointState, base=None) -> np.ndarray:
-    """A full configuration: `base` (or the robot's neutral) with the message's joints set."""
-    q = robot.neutral() if base is None else np.array(base, dtype=float)
-    if len(msg.position) != len(msg.name):
-        raise ValueError(f"{len(msg.name)} names but {len(msg.position)} positions")
-    q[indices(robot, list(msg.name))] = msg.position
-    return q
 
 
 def limit_violations(robot, idx, positions, tol: float = 1e-9) -> str:

@@ -1,7 +1,7 @@
-"""The one exception type of ObjMod's plain functions: `name` is what a request replies with."""
+"""The one exception type of ObjMod's plain functions: `name` (objmod::...) is what a request
+replies with (imap_core's NamedError)."""
+from imap_core.errors import NamedError
 
 
-class ObjmodError(ValueError):
-    def __init__(self, name: str, detail: str):
-        super().__init__(f"{name}: {detail}")
-        self.name, self.detail = name, detail
+class ObjmodError(NamedError):
+    pass

@@ -1,21 +1,23 @@
 """One object model of the world: its checked mesh, pose and mass properties (thesis 2.1.1:
 "the object model and location are the input for gP"; 3.2.2: mass centre, inertia, axes).
 
-The mesh checks and volume integrals are gP's (`gp_node.mesh_check`, `gp_node.inertia`): ObjMod
-refuses what gP could not use, with ObjMod's names for it.
+The mesh checks and volume integrals are imap_core's (`mesh_check`, `inertia`), the same gP
+would make: ObjMod refuses what gP could not use, with ObjMod's names for it.
 """
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, replace
 
 import numpy as np
 
-from gp_node.inertia import inertia
-from gp_node.mesh_check import MeshError, checked_mesh
+from imap_core.inertia import inertia
+from imap_core.mesh_check import MeshError, checked_mesh
 
 from .errors import ObjmodError
 
 DEFAULT_DENSITY = 500.0  # kg/m^3 (wood, plastic): the thesis gives no object masses
+REVISIONS = itertools.count(1)   # every model built is a new mesh: its revision (a moved model keeps it)
 RENAMED = {"gp::degenerate_mesh": "objmod::no_volume", "gp::not_watertight": "objmod::not_watertight"}
 
 
@@ -34,6 +36,7 @@ class Model:
     fixed: bool = False      # furniture: never grasped nor attached
     support: bool = False    # fixed, and its top is a support surface
     note: str = ""           # repairs made to the mesh
+    revision: int = 0        # this mesh's number in ObjMod (poster readers rebuild on a new one)
 
     def moved(self, pose) -> "Model":
         return replace(self, pose=np.array(pose, dtype=float))
@@ -59,4 +62,4 @@ def build(id: str, source: str, vertices, faces, pose=None, density: float = 0.0
                  pose=np.eye(4) if pose is None else np.array(pose, dtype=float),
                  mass=density * props.volume, center=props.center, inertia=density * props.tensor,
                  axes=props.axes, moments=density * props.moments, fixed=fixed,
-                 support=support and fixed, note=note)
+                 support=support and fixed, note=note, revision=next(REVISIONS))

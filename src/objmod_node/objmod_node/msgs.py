@@ -5,7 +5,7 @@ from __future__ import annotations
 from geometry_msgs.msg import Point, Vector3
 
 from imap_interfaces.msg import ObjectModel
-from imap_robots import mesh_msg
+from genom import convert
 
 from .model import Model
 
@@ -17,7 +17,7 @@ class MessageCache:
     def mesh(self, model: Model):
         cached = self._meshes.get(model.id)
         if cached is None or cached[0] is not model.vertices:
-            cached = self._meshes[model.id] = (model.vertices, mesh_msg.from_arrays(model.vertices, model.faces))
+            cached = self._meshes[model.id] = (model.vertices, convert.mesh_msg(model.vertices, model.faces))
         return cached[1]
 
     def forget_others(self, ids) -> None:
@@ -28,11 +28,12 @@ class MessageCache:
         """`in_tool`: the pose of an attached object in the tool frame (None: not attached)."""
         c, axes = model.center, model.axes
         msg = ObjectModel(
-            id=model.id, source=model.source, mesh=self.mesh(model), pose=mesh_msg.matrix_pose(model.pose),
+            id=model.id, source=model.source, mesh=self.mesh(model), pose=convert.pose_msg(model.pose),
             mass=float(model.mass), center_of_mass=Point(x=float(c[0]), y=float(c[1]), z=float(c[2])),
             inertia=[float(x) for x in model.inertia.reshape(-1)],
             principal_axes=[Vector3(x=float(a[0]), y=float(a[1]), z=float(a[2])) for a in axes.T],
-            principal_moments=[float(x) for x in model.moments], fixed=model.fixed, support=model.support)
+            principal_moments=[float(x) for x in model.moments], fixed=model.fixed, support=model.support,
+            revision=model.revision)
         if in_tool is not None:
-            msg.attached, msg.pose_in_tool = True, mesh_msg.matrix_pose(in_tool)
+            msg.attached, msg.pose_in_tool = True, convert.pose_msg(in_tool)
         return msg

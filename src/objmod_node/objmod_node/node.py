@@ -27,7 +27,8 @@ from sensor_msgs.msg import JointState
 from genom import BadInput, Component, Control, GenomError, Input, Poster, Task
 from imap_interfaces.msg import Objects
 from imap_interfaces.srv import Attach, Detach, LoadObject, LoadScene, SetObjectPose
-from imap_robots import joint_state, load, mesh_msg
+from genom import convert
+from imap_robots import load
 
 from . import mesh_source, model, scene_file
 from .errors import ObjmodError
@@ -92,7 +93,7 @@ def _tool_pose(ids, state: JointState) -> np.ndarray:
     robot = ids.robot
     keep = [i for i, n in enumerate(state.name) if n in robot.index and i < len(state.position)]
     msg = JointState(name=[state.name[i] for i in keep], position=[state.position[i] for i in keep])
-    return robot.frame_pose(joint_state.from_msg(robot, msg), "tool")
+    return robot.frame_pose(convert.configuration(robot, msg), "tool")
 
 
 def follow(c) -> None:
@@ -126,7 +127,7 @@ def load_object(c):
     r = c.req
     library = r.source.startswith(("ycb:", "box:"))
     v, f = mesh_source.read(r.source if library else _path(r.source))
-    obj = model.build(r.id, r.source, v * (r.scale or 1.0), f, mesh_msg.pose_matrix(r.pose),
+    obj = model.build(r.id, r.source, v * (r.scale or 1.0), f, convert.pose_matrix(r.pose),
                       r.density, r.fixed)
     with c.ids.lock:
         c.ids.world.load(obj)
@@ -152,7 +153,7 @@ def load_scene(c):
 @refusing
 def set_object_pose(c):
     with c.ids.lock:
-        c.ids.world.set_pose(c.req.id, mesh_msg.pose_matrix(c.req.pose))
+        c.ids.world.set_pose(c.req.id, convert.pose_matrix(c.req.pose))
     publish(c)
 
 
@@ -161,7 +162,7 @@ def attach(c):
     state = c.read("state")
     with c.ids.lock:
         offset = c.ids.world.attach(c.req.id, None if state is None else _tool_pose(c.ids, state))
-    c.rep.object_in_tool = mesh_msg.matrix_pose(offset)
+    c.rep.object_in_tool = convert.pose_msg(offset)
 
 
 @refusing
@@ -170,8 +171,8 @@ def detach(c):
     with c.ids.lock:
         if state is not None and c.req.id in c.ids.world.attached:
             c.ids.world.follow(_tool_pose(c.ids, state))  # where the tool is now
-        pose = c.ids.world.detach(c.req.id, mesh_msg.pose_matrix(c.req.pose) if c.req.set_pose else None)
-    c.rep.pose = mesh_msg.matrix_pose(pose)
+        pose = c.ids.world.detach(c.req.id, convert.pose_matrix(c.req.pose) if c.req.set_pose else None)
+    c.rep.pose = convert.pose_msg(pose)
     publish(c)
 
 

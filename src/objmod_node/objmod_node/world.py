@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from imap_core.poses import rotation_angle
+
 from .errors import ObjmodError
 from .model import Model
 
@@ -80,5 +82,4 @@ class World:
 
 
 def _moved(a, b) -> bool:
-    dr = np.clip((np.trace(a[:3, :3].T @ b[:3, :3]) - 1.0) / 2.0, -1.0, 1.0)
-    return bool(np.linalg.norm(a[:3, 3] - b[:3, 3]) > MOVE_TOLERANCE[0] or np.arccos(dr) > MOVE_TOLERANCE[1])
+    return bool(np.linalg.norm(a[:3, 3] - b[:3, 3]) > MOVE_TOLERANCE[0] or rotation_angle(a, b) > MOVE_TOLERANCE[1])

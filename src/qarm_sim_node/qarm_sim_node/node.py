@@ -24,6 +24,7 @@ from sensor_msgs.msg import JointState
 
 from genom import ETHER, Activity, BadInput, Component, GenomError, Pause, Poster, Task
 from imap_interfaces.srv import Goto, Stop, Track
+from genom import convert
 from imap_robots import joint_state, load
 from imap_robots import params as P
 from imap_robots.joint_state import UnknownJoint
@@ -72,7 +73,7 @@ def servo(c):
         q, qd = run.motion.sample(ids.t - run.t0)
         j = run.motion.joints if run.motion.joints is not None else slice(None)
         ids.q[j], ids.qd[j] = q[j], qd[j]
-    c.write("state", joint_state.to_msg(ids.robot, ids.q, ids.qd, ids.t))
+    c.write("state", convert.joint_state(ids.robot, ids.q, ids.qd, ids.t))
 
 
 # validation (control task) ---------------------------------------------------------------------
@@ -159,7 +160,7 @@ def _main(a):
     run = ids.slots[a.local.slot]
     if run is not None and not run.done(ids.t):
         return Pause("main")
-    a.rep.final = joint_state.to_msg(ids.robot, ids.q, ids.qd, ids.t)
+    a.rep.final = convert.joint_state(ids.robot, ids.q, ids.qd, ids.t)
     a.rep.duration = ids.t - a.local.t0
     return ETHER
 
@@ -181,7 +182,7 @@ def _stop(a):
         return Pause("stop")
     ids.slots[slot] = None
     if hasattr(a.rep, "final"):
-        a.rep.final = joint_state.to_msg(ids.robot, ids.q, ids.qd, ids.t)
+        a.rep.final = convert.joint_state(ids.robot, ids.q, ids.qd, ids.t)
     return ETHER
 
 

@@ -19,6 +19,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from genom import ETHER, Activity, BadInput, Client, Component, GenomError, Input, Pause, Poster, Task
 from imap_interfaces.srv import Stop, Track, TrackPath
+from genom import convert
 from imap_robots import joint_state, load
 from imap_robots.joint_state import UnknownJoint
 
@@ -67,7 +68,7 @@ def start(a):
     state = a.read("state")
     if state is None:
         raise GenomError("xarm::no_robot_state", "nothing received on the qarm state poster yet")
-    current = joint_state.from_msg(robot, state)
+    current = convert.configuration(robot, state)
     idx = joint_state.indices(robot, list(a.req.path.joint_names))
     configs = []
     for p in a.req.path.points:  # joints the path does not name keep the robot's value
@@ -82,7 +83,7 @@ def start(a):
     a.rep.cartesian_segments = p.cartesian_segments
     a.write("trajectory", a.rep.trajectory)
     if a.req.dry_run:
-        a.rep.final = joint_state.to_msg(robot, p.positions[-1])
+        a.rep.final = convert.joint_state(robot, p.positions[-1])
         return ETHER
     return "execute"
 

@@ -14,8 +14,9 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from gp_node.node import DEFAULT_FRICTION
-from imap_robots import joint_state, mesh_msg
+from imap_core.friction import DEFAULT_FRICTION
+from genom import convert
+from imap_robots import joint_state
 
 from .. import bagfile
 from . import grasps, robot
@@ -77,7 +78,7 @@ class Converter:
         """A /qarm/state: the full configuration (missing joints from the previous one), kept."""
         self.robot = self.robot or robot.for_joints(msg.name)
         self.times.append(self.now)
-        self.qs.append(joint_state.from_msg(self.robot, msg, self.qs[-1] if self.qs else None))
+        self.qs.append(convert.configuration(self.robot, msg, self.qs[-1] if self.qs else None))
 
     def grasp_event(self, event, root: str) -> None:
         """A grasp request sets the friction of the cones; its reply shows its grasps (a failed
@@ -102,7 +103,7 @@ class Converter:
             pose = self.objects.poses.get(self.decomposing, np.eye(4))
             self.rec.log("world/decomposition", rr.Transform3D(translation=pose[:3, 3], mat3x3=pose[:3, :3]))
             for k, part in enumerate(event.response[0].parts):
-                v, f = mesh_msg.to_arrays(part)
+                v, f = convert.mesh_arrays(part)
                 self.rec.log(f"world/decomposition/{k}", rr.Mesh3D(vertex_positions=v, triangle_indices=f,
                                                                     albedo_factor=(*PARTS[k % len(PARTS)], 200)))
 

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import rerun as rr
 
-from gp_node.force_closure import cone_edges
-from imap_robots import mesh_msg
+from imap_core.friction import cone_edges
+from genom import convert
 
 AXIS = 0.05          # m: length of a grasp frame's axes
 NORMAL = 0.03        # m: length of a contact normal's arrow
@@ -40,7 +40,7 @@ def log(rec: rr.RecordingStream, root: str, grasps, mu: float) -> None:
     if not grasps:
         rec.log(root, rr.Clear(recursive=True))
         return
-    frames = np.array([mesh_msg.pose_matrix(g.grasp_frame) for g in grasps])
+    frames = np.array([convert.pose_matrix(g.grasp_frame) for g in grasps])
     points = np.array([[p.x, p.y, p.z] for g in grasps for p in g.contacts]).reshape(-1, 3)
     normals = np.array([[n.x, n.y, n.z] for g in grasps for n in g.normals]).reshape(-1, 3)
     owner = np.repeat(np.arange(len(grasps)), [len(g.contacts) for g in grasps])

@@ -8,7 +8,7 @@ import numpy as np
 import rerun as rr
 import trimesh
 
-from imap_robots import mesh_msg
+from genom import convert
 
 FIXED = (190, 170, 140, 110)     # furniture and walls: see-through
 MOVABLE = (230, 120, 30, 255)
@@ -23,16 +23,16 @@ class Objects:
 
     def log(self, msg, t: int) -> None:
         """One imap_interfaces/Objects message, at the recording's current time `t` (ns)."""
-        self.held.append((t, {o.id: mesh_msg.pose_matrix(o.pose_in_tool) for o in msg.objects if o.attached}))
+        self.held.append((t, {o.id: convert.pose_matrix(o.pose_in_tool) for o in msg.objects if o.attached}))
         for o in msg.objects:
             path, key = f"{self.root}/{o.id}", (o.source, len(o.mesh.vertices), len(o.mesh.triangles))
             if self.shown.get(o.id) != key:
-                mesh = trimesh.Trimesh(*mesh_msg.to_arrays(o.mesh), process=False)
+                mesh = trimesh.Trimesh(*convert.mesh_arrays(o.mesh), process=False)
                 self.rec.log(path, rr.Mesh3D(vertex_positions=mesh.vertices, triangle_indices=mesh.faces,
                                              vertex_normals=mesh.vertex_normals,
                                              albedo_factor=FIXED if o.fixed else MOVABLE))
                 self.shown[o.id] = key
-            m = self.poses[o.id] = mesh_msg.pose_matrix(o.pose)
+            m = self.poses[o.id] = convert.pose_matrix(o.pose)
             self.rec.log(path, rr.Transform3D(translation=m[:3, 3], mat3x3=m[:3, :3]))
         for gone in self.shown.keys() - {o.id for o in msg.objects}:
             self.rec.log(f"{self.root}/{gone}", rr.Clear(recursive=True))

@@ -11,17 +11,15 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
+from .errors import NamedError
 
 MAX_DEFECTS = 1e-3  # fraction of edges that may stay open (a few seams of a scanned mesh)
 MIN_DEFECTS = 12    # ... or this many, whatever the mesh size
 
 
-class MeshError(ValueError):
-    """The mesh cannot be used; `name` is the exception the request replies with."""
-
-    def __init__(self, name: str, detail: str):
-        super().__init__(detail)
-        self.name, self.detail = name, detail
+class MeshError(NamedError):
+    """The mesh cannot be used; `name` is the exception the request replies with (gP's names:
+    ObjMod renames them)."""
 
 
 def checked_mesh(vertices, faces) -> tuple[trimesh.Trimesh, str]:
@@ -45,8 +43,7 @@ def checked_mesh(vertices, faces) -> tuple[trimesh.Trimesh, str]:
         if mesh.is_watertight:
             notes.append("repaired: holes filled to make the mesh watertight")
         else:
-            bad = len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=1)) + \
-                len(trimesh.grouping.group_rows(mesh.edges_sorted, require_count=3))
+            bad = defective_edges(mesh)
             if bad > max(MAX_DEFECTS * len(mesh.edges_unique), MIN_DEFECTS):
                 raise MeshError("gp::not_watertight", f"the mesh has {bad} open or non-manifold "
                                 f"edges of {len(mesh.edges_unique)} and could not be repaired")
@@ -61,3 +58,9 @@ def checked_mesh(vertices, faces) -> tuple[trimesh.Trimesh, str]:
     if mesh.volume <= 1e-12:
         raise MeshError("gp::degenerate_mesh", f"the mesh encloses no volume ({mesh.volume:.3g} m^3)")
     return mesh, "; ".join(notes)
+
+
+def defective_edges(mesh: trimesh.Trimesh) -> int:
+    """The edges not shared by exactly two triangles (open: 1, non-manifold: 3 or more)."""
+    _, counts = np.unique(trimesh.grouping.hashable_rows(mesh.edges_sorted), return_counts=True)
+    return int((counts != 2).sum())

@@ -42,3 +42,13 @@ def six_axes(axes: np.ndarray) -> np.ndarray:
             zz, xx = sign * z, x
             out.append(np.column_stack([xx, np.cross(zz, xx), zz]))
     return np.array(out)
+
+
+def given(vertices, volume: float, mass: float, center, tensor, axes, moments) -> Inertia:
+    """The mass properties published with a mesh (a mass, its tensor and moments at its density)
+    at unit density, as `inertia` gives them: not integrated again."""
+    density = mass / volume
+    center = np.asarray(center, dtype=float)
+    radius = float(np.linalg.norm(np.asarray(vertices, float) - center, axis=1).max())
+    return Inertia(center, np.asarray(tensor, float).reshape(3, 3) / density, np.asarray(axes, float),
+                   np.asarray(moments, float) / density, radius, float(volume))

@@ -1,0 +1,59 @@
+"""gP's request checks (validators: a refused request changes nothing, genom::bad_input)."""
+from __future__ import annotations
+
+from genom import BadInput, GenomError
+from imap_robots import params as P
+
+from .nonconvex import METHODS
+from .path_planning import PLANNERS
+
+
+def known_end_effector(name: str) -> None:
+    if name not in ("", *P.END_EFFECTORS):
+        raise BadInput(f"unknown end effector {name!r} (one of {', '.join(P.END_EFFECTORS)})")
+
+
+def object_given(r) -> None:
+    if not r.object_id and not r.mesh.triangles:
+        raise BadInput("no object: give object_id or a mesh")
+
+
+def check(c):
+    r = c.req
+    known_end_effector(r.end_effector)
+    if r.friction < 0 or r.time_budget < 0:
+        raise BadInput("friction and time_budget must be >= 0")
+    object_given(r)
+    if r.decomposition not in ("", *METHODS):
+        raise BadInput(f"unknown decomposition {r.decomposition!r} (one of {', '.join(METHODS)}, or none)")
+
+
+def check_path(c):
+    r = c.req
+    known_end_effector(r.end_effector)
+    if r.planner not in ("", *PLANNERS):
+        raise GenomError("gp::unknown_planner", f"{r.planner!r} (one of {', '.join(PLANNERS)})")
+    if min(r.time_budget, r.depart, r.approach, r.lift) < 0:
+        raise BadInput("time_budget, depart, approach and lift must be >= 0")
+    if not r.goal.name:
+        raise BadInput("no goal configuration")
+    if len(r.goal.name) != len(r.goal.position) or len(r.start.name) != len(r.start.position):
+        raise BadInput("joint names and positions differ in length")
+
+
+def check_decompose(c):
+    r = c.req
+    object_given(r)
+    if r.method not in ("", *METHODS):
+        raise BadInput(f"unknown method {r.method!r} (one of {', '.join(METHODS)})")
+    if not -1 <= r.axis <= 2 or r.threshold < 0:
+        raise BadInput(f"axis {r.axis} (-1, 0, 1 or 2) or threshold {r.threshold} (>= 0) out of range")
+
+
+def check_double(c):
+    r = c.req
+    known_end_effector(r.end_effector)
+    known_end_effector(r.second_end_effector)
+    if r.friction < 0:
+        raise BadInput("friction must be >= 0")
+    object_given(r)
