@@ -8,5 +8,9 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>imap_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>shape_msgs</exec_depend>
+  <exec_depend>imap_core</exec_depend>
   <export><build_type>ament_python</build_type></export>
 </package>
