@@ -18,7 +18,7 @@ from trajectory_msgs.msg import JointTrajectory
 from imap_interfaces.msg import Grasp, Objects
 from imap_interfaces.srv import (Attach, CheckCompatibility, Close, Detach, Open, PlanGraspSet, PlanPath,
                                  StablePlacements, Stop, TrackPath)
-from imap_robots.mesh_msg import matrix_pose, pose_matrix
+from genom.convert import pose_matrix, pose_msg as matrix_pose
 
 from .stages import Row
 
