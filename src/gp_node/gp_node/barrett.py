@@ -23,15 +23,20 @@ from .gripper3 import Contacts
 SAMPLES = 15  # curve samples over the inner joint range (10 degrees apart)
 LINK_POINTS = ((0.25, 0.0), (0.5, 0.0), (0.75, 0.0), (1.0, 0.0), (1.0, 0.33), (1.0, 0.67), (1.0, 1.0))
 # (fraction along the proximal link, fraction along the distal link) of the sampled points
+ACROSS = (0.0, -1.0, 1.0)  # and across the links' inner faces (x half the link width, along the joint axis)
 
 
 @lru_cache(maxsize=None)
 def fingertip_curves(robot, spread: float) -> tuple[np.ndarray, np.ndarray]:
-    """(3 fingers, len(LINK_POINTS), SAMPLES, 3) positions in the hand (tool) frame of points on
-    each finger's links (the last one its fingertip), and the inner angles."""
+    """(3 fingers, len(ACROSS) x len(LINK_POINTS), SAMPLES, 3) positions in the hand (tool) frame
+    of points on each finger's links (the fingertip among them), and the inner angles.
+
+    The points cover the links' inner faces across their width too: a finger off the object's
+    centre plane (F1, F2 are 25 mm aside) meets a round object with the inner edge of its links,
+    not their centre line (sampling that line only put the links up to 10 mm into a 30 mm sphere)."""
     thetas = np.linspace(P.BH_INNER_RANGE[0], P.BH_INNER_RANGE[1], SAMPLES)
     data = robot.data()
-    curves = np.zeros((3, len(LINK_POINTS), SAMPLES, 3))
+    curves = np.zeros((3, len(ACROSS), len(LINK_POINTS), SAMPLES, 3))
     for k, th in enumerate(thetas):
         q = robot.neutral()
         q[robot.finger_idx] = robot.barrett_joints(spread, [th, th, th])
@@ -40,8 +45,12 @@ def fingertip_curves(robot, spread: float) -> tuple[np.ndarray, np.ndarray]:
             inner = (inv @ robot.frame_pose(q, f"bh_f{f + 1}_proximal", data))[:3, 3]
             outer = (inv @ robot.frame_pose(q, f"bh_f{f + 1}_distal", data))[:3, 3]
             tip = (inv @ robot.frame_pose(q, f"bh_f{f + 1}_tip", data))[:3, 3]
-            for j, (a, b) in enumerate(LINK_POINTS):
-                curves[f, j, k] = inner + a * (outer - inner) + b * (tip - outer)
+            axis = (inv @ robot.frame_pose(q, f"bh_f{f + 1}_proximal", data))[:3, 0]   # the joint axis
+            for i, side in enumerate(ACROSS):
+                for j, (a, b) in enumerate(LINK_POINTS):
+                    curves[f, i, j, k] = inner + a * (outer - inner) + b * (tip - outer) \
+                        + side * P.BH_LINK_WIDTH / 2 * axis
+    curves = curves.reshape(3, -1, SAMPLES, 3)
     # the links' inner faces lead by half a link width in the direction they sweep
     sweep = np.gradient(curves, axis=2)
     sweep /= np.maximum(np.linalg.norm(sweep, axis=-1, keepdims=True), 1e-12)
@@ -79,12 +88,15 @@ def contacts(caster, frames: np.ndarray, robot, spread: float = 0.0) -> Contacts
     shape = start.shape[:4]                                                   # (n, 3, P, S-1)
     hit = (hit & (dist <= length.reshape(-1)) & (dist >= 0)).reshape(shape)
     pts, faces = pts.reshape(*shape, 3), faces.reshape(shape)
+    # a chord meeting a facet from behind started inside the object: the link was already in it
+    entering = np.einsum("...j,...j->...", caster.normals[np.maximum(faces, 0)], chord) < 0
     mu = np.where(hit, dist.reshape(shape) / length, np.inf)
     when = np.where(hit, np.arange(shape[3]) + mu, np.inf)                    # chord index + mu
-    first_point = when.min(3)                                                 # (n, 3, P)
+    first_point = np.where(entering, when, np.inf).min(3)                     # (n, 3, P)
+    inside = (np.where(entering, np.inf, when).min(3) < first_point).any((1, 2))
     point = first_point.argmin(2)                                             # the link point that touches first
     t = np.take_along_axis(first_point, point[..., None], 2)[..., 0]          # (n, 3)
-    valid = np.isfinite(t).all(1) & (t > 1e-3).all(1)  # t = 0: touching at the open position
+    valid = np.isfinite(t).all(1) & (t > 1e-3).all(1) & ~inside  # t = 0: touching at the open position
     chord_k = np.where(np.isfinite(t), np.floor(t), 0).astype(int)
     theta = thetas[0] + np.where(np.isfinite(t), t, 0.0) * (thetas[1] - thetas[0])
     sel = lambda a: a[np.arange(n)[:, None], np.arange(3)[None], point, chord_k]  # noqa: E731

@@ -6,8 +6,11 @@ a sphere of radius R_f swept from the open position towards the object; where it
 the contact point P_i, and its centre then, P'_i, lies on the surface offset by R_f (the thesis'
 offset facets). The sweep is cast as a bundle of rays across the sphere's section: a ray at
 distance d from the centre line hitting at t puts the centre at t - sqrt(R_f^2 - d^2); the
-earliest one wins, so edges and corners are met as a real fingertip meets them, and the contact
-normal is (P'_i - P_i) / R_f. The frame is then relocated
+earliest one wins, so edges and corners are met as a real fingertip meets them. The contact
+point P_i is that ray's hit on the surface and the contact normal is the normal of the facet it
+hits (not interpolated: exact on the flat faces of boxes and cylinders, within the facet's angular
+size of the true normal on a faceted curved surface); the direction P'_i - P_i of the winning ray
+is one of the bundle's seven, not the surface's. The frame is then relocated
 (eq. 3.7-3.8): X along the line from P'_3 to the middle of P'_1 P'_2, Y along P'_1 - P'_2, and the
 origin midway (the thesis' new origin). All candidates at once.
 """
@@ -90,8 +93,8 @@ def contacts(caster, frames: np.ndarray) -> Contacts:
     facing[valid] = np.einsum("nkj,knj->nk", caster.normals[faces[valid]],
                               dirs.reshape(3, n, 3)[:, valid]) < 0
     valid &= facing.all(1)
+    normals = np.where(hit[..., None], caster.normals[np.maximum(faces, 0)], 0.0)  # outward facet normals
     with np.errstate(invalid="ignore", divide="ignore"):
-        normals = (tips - pts) / R_F                                # outward, at the contact
         mid = (tips[:, 0] + tips[:, 1]) / 2
         axis = mid - tips[:, 2]
         width = np.linalg.norm(axis, axis=1)
