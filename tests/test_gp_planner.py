@@ -34,7 +34,7 @@ def test_whole_robot_grasp_of_a_ycb_object_is_reachable_and_collision_free():
     grasps, counts = plan(robot, obj, pose, SCENE, seed=3)
     assert grasps and counts.reachable == len(grasps)
     best = grasps[0]
-    assert all(g.quality <= best.quality for g in grasps)
+    assert all(g.quality_robust <= best.quality_robust for g in grasps)
     q = best.configuration
     np.testing.assert_allclose(robot.frame_pose(q, "tool"), best.frame, atol=1e-6)
     # independent check: robot vs table, and robot (fingers aside) vs the can

@@ -7,9 +7,10 @@ geometry_msgs/Pose grasp_frame     # world frame: the end effector's tool frame 
 geometry_msgs/Point[] contacts     # world
 geometry_msgs/Vector3[] normals    # world, pointing into the object
 uint32[] facets                    # the mesh triangle of each contact
-float64 quality                    # L1 quality x penalty (ranking value)
+float64 quality                    # L1 quality x penalty
 float64 quality_l1                 # Ferrari-Canny L1 (torques scaled by 1/r)
 float64 quality_linf               # L-infinity measure
 float64 penalty                    # facet-region penalty factor in (0, 1]
+float64 quality_robust             # expected L1 under contact, normal and friction perturbations (ranking value)
 bool force_closure
 sensor_msgs/JointState configuration   # base, arm and fingers (empty in free-hand mode)

@@ -7,6 +7,7 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from .inertia import Inertia, six_axes
 
@@ -19,9 +20,27 @@ def _rot(axis: int, angle: float) -> np.ndarray:
     return r
 
 
+def perturbed(frames: np.ndarray, rng, step, spin: float, tilt: float) -> np.ndarray:
+    """The frames turned about their Z by up to +-spin, about their X and Y by up to +-tilt and
+    moved by up to +-step (3,) along the object's principal axes `step` columns (uniform draws of
+    `rng`): the random part of Alg. 8, so that each seed explores other frames around the grid.
+    rng None: the frames unchanged."""
+    if rng is None:
+        return frames
+    n = len(frames)
+    a = rng.uniform(-1, 1, (n, 3)) * np.array([tilt, tilt, spin])
+    turn = Rotation.from_euler("XYZ", a).as_matrix()                 # Rx Ry Rz
+    out = frames.copy()
+    out[:, :3, :3] = frames[:, :3, :3] @ turn
+    out[:, :3, 3] += rng.uniform(-1, 1, (n, 3)) @ np.asarray(step).T
+    return out
+
+
 def grasp_frames(inertia: Inertia, extents, displacements: int = 2, tilt: float = np.radians(10),
-                 tilts: int = 1, spins: int = 4) -> np.ndarray:
-    """Candidate grasp frames. `extents` are the object's sizes along its principal axes."""
+                 tilts: int = 1, spins: int = 4, rng=None) -> np.ndarray:
+    """Candidate grasp frames. `extents` are the object's sizes along its principal axes; `rng`
+    (numpy Generator, or None for the bare grid) perturbs them (perturbed: spins a quarter of
+    their spacing, tilts half a tilt step, positions half a displacement step)."""
     extents = np.asarray(extents, dtype=float)
     offsets = [np.zeros(3)]
     for k in range(1, displacements + 1):
@@ -40,7 +59,8 @@ def grasp_frames(inertia: Inertia, extents, displacements: int = 2, tilt: float 
     frames = np.repeat(np.eye(4)[None], n_rot * n_off, 0)
     frames[:, :3, :3] = np.tile(rots, (n_off, 1, 1))
     frames[:, :3, 3] = inertia.center + np.repeat(np.array(offsets), n_rot, 0)
-    return frames
+    step = inertia.axes * extents / (4 * (displacements + 1))
+    return perturbed(frames, rng, step, np.pi / (2 * spins), tilt / 2)
 
 
 def vertical_axes(inertia: Inertia, down, equal: float = 0.05) -> np.ndarray:
@@ -66,7 +86,7 @@ def vertical_axes(inertia: Inertia, down, equal: float = 0.05) -> np.ndarray:
 
 def support_frame_batches(inertia: Inertia, extents, vertices, down, *, tip_clearance: float,
                           tilt: float = np.radians(10), tilts: int = 2, spins: int = 12,
-                          displacements: int = 3, cone: float = np.radians(60)):
+                          displacements: int = 3, cone: float = np.radians(60), rng=None):
     """Later grasp frames (Alg. 8 with more orientations and positions), for an object whose first
     frames gave force-closure grasps that all collided: the approach directions among the six
     inertial axis directions that point downward (within `cone` of `down`, the world's vertical
@@ -78,7 +98,7 @@ def support_frame_batches(inertia: Inertia, extents, vertices, down, *, tip_clea
     the fingertip plane stays `tip_clearance` inside the object's far end (the side it stands on
     when approached from above): the fingertips then clear what it stands on.
 
-    Yields (M, 4, 4) frame arrays, one per position."""
+    `rng`: perturbations as grasp_frames'. Yields (M, 4, 4) frame arrays, one per position."""
     extents = np.asarray(extents, dtype=float)
     down = np.asarray(down, float) / np.linalg.norm(down)
     axes = vertical_axes(inertia, down)
@@ -106,4 +126,5 @@ def support_frame_batches(inertia: Inertia, extents, vertices, down, *, tip_clea
             frames = np.repeat(np.eye(4)[None], len(rots), 0)
             frames[:, :3, :3] = rots
             frames[:, :3, 3] = inertia.center + off - back * approach
-            yield frames
+            step = np.stack([u, v, np.zeros(3)], 1) / 2
+            yield perturbed(frames, rng, step, np.pi / (2 * spins), tilt / 2)

@@ -137,7 +137,8 @@ def grasp_msg(robot, obj_id, g, free_hand) -> Grasp:
                 contacts=[Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in g.contacts],
                 normals=[Vector3(x=float(n[0]), y=float(n[1]), z=float(n[2])) for n in g.normals],
                 facets=[int(k) for k in g.faces], quality=g.quality, quality_l1=g.quality_l1,
-                quality_linf=g.quality_linf, penalty=g.penalty, force_closure=True)
+                quality_linf=g.quality_linf, penalty=g.penalty, force_closure=True,
+                quality_robust=g.quality_robust)
     if g.configuration is not None and not free_hand:
         msg.configuration = joint_state.to_msg(robot, g.configuration)
     return msg

@@ -3,10 +3,13 @@
 1. grasp frames on the inertial axes (Alg. 8) and their contact points (Alg. 9 or 10);
 2. the end effector can reach the contacts (opening, finger range);
 3. force closure (Li, vectorised over all candidates);
-4. quality: Ferrari-Canny L1 x facet penalty; candidates sorted best first;
-5. in that order: the hand is collision-free, then (whole-robot mode) a base placement, the arm's
-   IK and a collision-free robot; the first `max_grasps` that pass are the answer.
-Deterministic for a given seed (the seed only drives the base placements).
+4. in generation order: the hand is collision-free, then (whole-robot mode) a base placement, the
+   arm's IK and a collision-free robot; the first `collect` that pass are kept;
+5. quality: Ferrari-Canny L1 x facet penalty, and the robust quality (robust_quality: the
+   expected L1 under contact, normal and friction perturbations) that ranks them best first.
+The seed drives every random choice, free hand or whole robot: the frames' perturbations
+(frames.perturbed), the base placements and the robust quality's draws; the same seed gives the
+same grasps.
 """
 from __future__ import annotations
 
@@ -28,6 +31,7 @@ from .l1_batch import l1_qualities
 from .quality import facet_penalty, linf_quality
 from .raycast import Caster
 from .reach import HandChecker, arm_frames, base_placements, clear_bases, reach
+from .robust_quality import robust_l1
 
 BARRETT_SPREADS = (0.0, np.pi / 2)
 
@@ -43,6 +47,7 @@ class Grasp:
     quality_l1: float
     penalty: float
     quality_linf: float = 0.0
+    quality_robust: float = 0.0   # expected L1 under perturbations: the ranking value
     configuration: np.ndarray | None = None
 
 
@@ -102,17 +107,20 @@ def concatenate(parts) -> gripper3.Contacts:
     return gripper3.Contacts(*(np.concatenate([getattr(p, f) for p in parts]) for f in FIELDS))
 
 
-def candidate_batches(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, spins: int = 4):
+def candidate_batches(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, spins: int = 4,
+                      rng=None):
     """The candidates in generation order (Alg. 8), in batches: for the gripper one per frame
-    position (the mass centre first), for the Barrett hand one per spread."""
+    position (the mass centre first), for the Barrett hand one per spread. `rng` perturbs the
+    frames (frames.perturbed; None: the bare grid)."""
     if robot.end_effector == "gripper3":
-        frames = grasp_frames(obj.inertia, obj.extents, displacements=displacements, tilts=tilts, spins=spins)
+        frames = grasp_frames(obj.inertia, obj.extents, displacements=displacements, tilts=tilts, spins=spins,
+                              rng=rng)
         per = len(frames) // (1 + 6 * displacements)       # frames per position
         for i in range(0, len(frames), per):
             yield gripper3.contacts(obj.caster, frames[i:i + per])
         return
     frames = barrett.standoff_frames(grasp_frames(obj.inertia, obj.extents, displacements=1,
-                                                  tilts=0, spins=2), obj)
+                                                  tilts=0, spins=2, rng=rng), obj)
     for s in BARRETT_SPREADS:
         yield barrett.contacts(obj.caster, frames, robot, s)
 
@@ -120,14 +128,14 @@ def candidate_batches(robot, obj: ObjectModel, displacements: int = 2, tilts: in
 TIP_CLEARANCE = gripper3.R_F + 0.001   # m: fingertip centres this far inside the far end (support_frame_batches)
 
 
-def later_batches(robot, obj: ObjectModel, down):
+def later_batches(robot, obj: ObjectModel, down, rng=None):
     """The later candidates (frames.support_frame_batches: approached from above, more tilts,
     spins and displacements), one batch per frame position. `down`: the world's downward vertical
     in the object frame. The gripper only (the Barrett hand's spreads and standoffs cover it)."""
     if robot.end_effector != "gripper3":
         return
     for frames in support_frame_batches(obj.inertia, obj.extents, obj.mesh.vertices, down,
-                                        tip_clearance=TIP_CLEARANCE):
+                                        tip_clearance=TIP_CLEARANCE, rng=rng):
         yield gripper3.contacts(obj.caster, frames)
 
 
@@ -159,14 +167,15 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
     hand = scene = None
     found = []                                      # (candidate, configuration)
     source = obj if part is None else part
-    batches = candidate_batches(robot, source)
+    rng = np.random.default_rng(seed)
+    batches = candidate_batches(robot, source, rng=rng)
     down = np.linalg.inv(pose[:3, :3]) @ np.array([0.0, 0.0, -1.0])
     first = True
     while len(found) < max(1, collect) and not (time_budget and time.perf_counter() - t0 > time_budget):
         ta = time.perf_counter()
         c = next(batches, None)
         if c is None and first and later and not found and counts.force_closure:
-            first, batches = False, later_batches(robot, source, down)
+            first, batches = False, later_batches(robot, source, down, rng)
             c = next(batches, None)
         if c is None:
             break
@@ -191,7 +200,6 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
                 skip = {"object": list(robot.finger_names)}
                 scene = Scene(robot, [(n, g, None, p) for n, g, p in shapes] +
                               [("object", obj.bvh, None, pose)], skip)
-                rng = np.random.default_rng(seed)
                 data = scene.data()
                 bases = base_placements((pose @ np.append(obj.inertia.center, 1))[:3], rng, start=start)
                 bases = clear_bases(robot, scene, bases, data)
@@ -224,9 +232,9 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
             if len(found) >= max(1, collect):
                 break
     tq = time.perf_counter()
-    found = _grasps(obj, pose, found, friction, m)
+    found = _grasps(obj, pose, found, friction, m, rng)
     sec["quality"] = time.perf_counter() - tq
-    found.sort(key=lambda g: -g.quality)  # stable: equal qualities keep the generation order
+    found.sort(key=lambda g: -g.quality_robust)  # breaks the mirror ties of the plain quality
     counts.seconds = dict(sec, total=time.perf_counter() - t0)
     return found, counts
 
@@ -243,8 +251,9 @@ def palm_clear(robot, hand, obj, pose, frames, meshes) -> np.ndarray:
     return ~inside
 
 
-def _grasps(obj, pose, found, mu, m) -> list[Grasp]:
-    """The collected candidates as grasps in the world, with their quality (L1 x penalty)."""
+def _grasps(obj, pose, found, mu, m, rng) -> list[Grasp]:
+    """The collected candidates as grasps in the world, with their quality (L1 x penalty) and
+    robust quality (robust_quality.robust_l1, drawn from `rng`)."""
     if not found:
         return []
     from .gripper3 import R_F
@@ -252,11 +261,12 @@ def _grasps(obj, pose, found, mu, m) -> list[Grasp]:
     c = concatenate([k for k, _ in found])
     l1 = l1_qualities(c.points, c.normals, obj.inertia.center, obj.inertia.radius, mu, m)
     penalty = facet_penalty(obj.mesh, c.points, c.faces, min_radius=R_F)
+    robust = robust_l1(obj.caster, c.points, c.normals, obj.inertia.center, obj.inertia.radius, mu, rng, m)
     rot = pose[:3, :3]
     return [Grasp(frame=pose @ c.frames[i], contacts=(rot @ c.points[i].T).T + pose[:3, 3],
                   normals=(rot @ c.normals[i].T).T, faces=c.faces[i], fingers=c.fingers[i],
                   quality=float(l1[i] * penalty[i]), quality_l1=float(l1[i]), penalty=float(penalty[i]),
-                  configuration=q)
+                  quality_robust=float(robust[i]), configuration=q)
             for i, (_, q) in enumerate(found)]
 
 
