@@ -111,3 +111,24 @@ def test_a_contact_near_a_facet_border_is_penalised():
     assert factors[0] == PENALTY[0] and factors[1] == PENALTY[2]
     # facets smaller than the fingertip are not penalised
     assert facet_penalty(box, near_corner[None], np.array([[face]]), min_radius=1.0)[0] == 1.0
+
+
+def test_robust_quality_is_seeded_and_lower_near_an_edge():
+    """The expected L1 under perturbations (robust_quality): a contact 1 mm from a box's edge may
+    slide off its face, so the grasp keeps less of its plain L1 than the same grasp moved inwards."""
+    from gp_node.raycast import Caster
+    from gp_node.robust_quality import robust_l1
+
+    box = trimesh.creation.box((0.04, 0.04, 0.04))
+    caster = Caster(box)
+    normals = np.array([[[-1.0, 0, 0], [-1, 0, 0], [1, 0, 0]]])
+    def grasp(z):
+        return np.array([[[0.02, 0.01, z], [0.02, -0.01, z], [-0.02, 0.0, z]]])
+    ratios = []
+    for z in (0.0, 0.019):
+        plain = l1_qualities(grasp(z), normals, np.zeros(3), 0.035, 0.5, 6)[0]
+        robust = robust_l1(caster, grasp(z), normals, np.zeros(3), 0.035, 0.5, np.random.default_rng(1), samples=64)
+        again = robust_l1(caster, grasp(z), normals, np.zeros(3), 0.035, 0.5, np.random.default_rng(1), samples=64)
+        assert robust[0] == again[0] and plain > 0
+        ratios.append(robust[0] / plain)
+    assert ratios[1] < 0.9 * ratios[0]

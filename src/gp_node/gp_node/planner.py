@@ -261,7 +261,7 @@ def _grasps(obj, pose, found, mu, m, rng) -> list[Grasp]:
     c = concatenate([k for k, _ in found])
     l1 = l1_qualities(c.points, c.normals, obj.inertia.center, obj.inertia.radius, mu, m)
     penalty = facet_penalty(obj.mesh, c.points, c.faces, min_radius=R_F)
-    robust = robust_l1(obj.caster, c.points, c.normals, obj.inertia.center, obj.inertia.radius, mu, rng, m)
+    robust = robust_l1(obj.caster, c.points, c.normals, obj.inertia.center, obj.inertia.radius, mu, rng)
     rot = pose[:3, :3]
     return [Grasp(frame=pose @ c.frames[i], contacts=(rot @ c.points[i].T).T + pose[:3, 3],
                   normals=(rot @ c.normals[i].T).T, faces=c.faces[i], fingers=c.fingers[i],

@@ -6,7 +6,7 @@ plane, then cast back onto the mesh along the inward normal: the perturbed point
 gives its normal, so a contact near an edge or on a curved patch sees the surface it may slide
 to), its normal is then turned by a Gaussian angle of `normal` rad, and the friction coefficient
 is drawn around mu (`friction`, relative); the L1 quality (eq. 3.14-3.16, l1_batch) of every
-sample is computed in one batch and averaged, a contact that falls off the surface counting 0.
+sample is computed in one batch (m = EDGES cone edges: a few ms for 20 grasps) and averaged, a contact that falls off the surface counting 0.
 All grasps x samples at once; the draws come from the request's seeded generator.
 """
 from __future__ import annotations
@@ -15,7 +15,8 @@ import numpy as np
 
 from .l1_batch import l1_qualities
 
-SAMPLES = 8
+SAMPLES = 6
+EDGES = 6                 # friction cone edges of the samples (the cost goes as m^3: 8 would cost 2.4x)
 POSITION = 0.002          # m, standard deviation of a contact's slide on the surface
 NORMAL = np.radians(3.0)  # rad, of a normal's error
 FRICTION = 0.1            # relative, of the friction coefficient's
@@ -30,7 +31,7 @@ def _tangents(n):
     return t1, np.cross(n, t1)
 
 
-def robust_l1(caster, points, normals, center, radius, mu: float, rng, m: int = 8,
+def robust_l1(caster, points, normals, center, radius, mu: float, rng, m: int = EDGES,
               samples: int = SAMPLES, position: float = POSITION, normal: float = NORMAL,
               friction: float = FRICTION) -> np.ndarray:
     """(N,) expected L1 quality of grasps (contacts (N, 3, 3), inward unit normals, object frame)
