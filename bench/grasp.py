@@ -77,15 +77,16 @@ def run_object(robot, mesh, runs, obstacles):
     build = time.perf_counter() - t
     pose = np.eye(4)
     pose[:3, 3] = (0.9, 0.0, 0.72 - checked.bounds[0, 2] + 0.001)
-    times, grasps = [], []
+    times, grasps, robust = [], [], []
     for seed in range(runs):
         t = time.perf_counter()
         grasps, counts = plan(robot, obj, pose, obstacles, seed=seed)
         times.append(time.perf_counter() - t)
+        robust.append(counts.seconds.get("robust", 0.0))
     fits = obj.extents.min() <= OPENING
     best = grasps[0].quality if grasps else 0.0
     hand, _ = plan(robot, obj, np.eye(4), free_hand=True)   # the hand alone, no table
-    return dict(time=float(np.median(times)), build=build, grasps=len(grasps), quality=best,
+    return dict(time=float(np.median(times)), robust=float(np.median(robust)), build=build, grasps=len(grasps), quality=best,
                 facets=len(checked.faces), fits=bool(fits), found=bool(grasps),
                 hand=bool(hand), footprint=footprint_width(checked), height=float(np.ptp(checked.vertices[:, 2])),
                 counts=counts.summary()), ""
@@ -101,18 +102,19 @@ def footprint_width(mesh) -> float:
 def table_for(label, rows):
     print(f"\n{label}")
     print(f"{'object':<28}{'facets':>7}{'time ms':>9}{'build ms':>9}{'grasps':>7}{'quality':>9}"
-          f"{'fits':>6}{'hand':>6}")
+          f"{'fits':>6}{'hand':>6}{'robust ms':>10}")
     for name, r, why in rows:
         if r is None:
             print(f"{name:<28}{'refused: ' + why:>40}")
             continue
         print(f"{name:<28}{r['facets']:>7}{1e3 * r['time']:>9.1f}{1e3 * r['build']:>9.1f}"
               f"{r['grasps']:>7}{r['quality']:>9.3f}{'yes' if r['fits'] else 'no':>6}"
-              f"{'yes' if r['hand'] else 'no':>6}")
+              f"{'yes' if r['hand'] else 'no':>6}{1e3 * r['robust']:>10.1f}")
     ok = [r for _, r, _ in rows if r]
     fit = [r for r in ok if r["fits"]]
     found = [r for r in ok if r["found"]]
-    print(f"-> median time {1e3 * np.median([r['time'] for r in ok]):.1f} ms "
+    print(f"-> median time {1e3 * np.median([r['time'] for r in ok]):.1f} ms, of which the robust quality "
+          f"{1e3 * np.median([r['robust'] for r in ok]):.1f} ms (plain ranking: the difference) "
           f"(found: {1e3 * np.median([r['time'] for r in found]):.1f} ms), "
           f"median grasps {np.median([r['grasps'] for r in ok]):.0f}, "
           f"whole robot on the table: grasp found for {sum(r['found'] for r in fit)}/{len(fit)} objects "

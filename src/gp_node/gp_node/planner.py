@@ -232,8 +232,8 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
             if len(found) >= max(1, collect):
                 break
     tq = time.perf_counter()
-    found = _grasps(obj, pose, found, friction, m, rng)
-    sec["quality"] = time.perf_counter() - tq
+    found, sec["robust"] = _grasps(obj, pose, found, friction, m, rng)
+    sec["quality"] = time.perf_counter() - tq          # both qualities; "robust": the robust one
     found.sort(key=lambda g: -g.quality_robust)  # breaks the mirror ties of the plain quality
     counts.seconds = dict(sec, total=time.perf_counter() - t0)
     return found, counts
@@ -251,23 +251,25 @@ def palm_clear(robot, hand, obj, pose, frames, meshes) -> np.ndarray:
     return ~inside
 
 
-def _grasps(obj, pose, found, mu, m, rng) -> list[Grasp]:
+def _grasps(obj, pose, found, mu, m, rng) -> tuple[list[Grasp], float]:
     """The collected candidates as grasps in the world, with their quality (L1 x penalty) and
-    robust quality (robust_quality.robust_l1, drawn from `rng`)."""
+    robust quality (robust_quality.robust_l1, drawn from `rng`); and the seconds of the latter."""
     if not found:
-        return []
+        return [], 0.0
     from .gripper3 import R_F
 
     c = concatenate([k for k, _ in found])
     l1 = l1_qualities(c.points, c.normals, obj.inertia.center, obj.inertia.radius, mu, m)
     penalty = facet_penalty(obj.mesh, c.points, c.faces, min_radius=R_F)
+    t = time.perf_counter()
     robust = robust_l1(obj.caster, c.points, c.normals, obj.inertia.center, obj.inertia.radius, mu, rng)
+    t = time.perf_counter() - t
     rot = pose[:3, :3]
     return [Grasp(frame=pose @ c.frames[i], contacts=(rot @ c.points[i].T).T + pose[:3, 3],
                   normals=(rot @ c.normals[i].T).T, faces=c.faces[i], fingers=c.fingers[i],
                   quality=float(l1[i] * penalty[i]), quality_l1=float(l1[i]), penalty=float(penalty[i]),
                   quality_robust=float(robust[i]), configuration=q)
-            for i, (_, q) in enumerate(found)]
+            for i, (_, q) in enumerate(found)], t
 
 
 def with_linf(obj: ObjectModel, pose, grasp: Grasp, mu: float, m: int = 8) -> Grasp:
