@@ -27,6 +27,7 @@ from gp_node.l1_batch import l1_qualities
 from gp_node.mesh_check import MeshError, checked_mesh
 from gp_node.planner import ObjectModel, plan
 from gp_node.quality import l1_quality
+from gp_node.robust_quality import EDGES, SAMPLES, robust_l1
 from imap_robots import load
 from imap_robots import params as P
 
@@ -158,6 +159,16 @@ def throughput():
     print(f"\nforce-closure filter (Li, vectorised): {np.median(rates):,.0f} contact triples/s")
     print(f"L1 quality (exact, batched, m = 8): {np.median(qrates):,.0f} force-closure grasps/s "
           f"(qhull per grasp: {np.median(hrates):,.0f}/s)")
+    obj = ObjectModel.build(trimesh.creation.box((0.05, 0.04, 0.07)))
+    grasps, _ = plan(load("gripper3"), obj, np.eye(4), free_hand=True)
+    p, n = np.array([g.contacts for g in grasps]), np.array([g.normals for g in grasps])
+    rrates = []
+    for k in range(3):
+        t = time.perf_counter()
+        robust_l1(obj.caster, p, n, obj.inertia.center, obj.inertia.radius, 0.5, np.random.default_rng(k))
+        rrates.append(len(p) / (time.perf_counter() - t))
+    print(f"robust quality ({SAMPLES} samples of {EDGES}-edge cones, batched): {np.median(rrates):,.0f} grasps/s "
+          f"({1e3 * 20 / np.median(rrates):.1f} ms for the 20 grasps of a plan)")
 
 
 def main():

@@ -15,8 +15,8 @@ import numpy as np
 
 from .l1_batch import l1_qualities
 
-SAMPLES = 6
-EDGES = 6                 # friction cone edges of the samples (the cost goes as m^3: 8 would cost 2.4x)
+SAMPLES = 4
+EDGES = 6                 # friction cone edges of the samples (a sample costs ~0.6 plain L1 at m = 8)
 POSITION = 0.002          # m, standard deviation of a contact's slide on the surface
 NORMAL = np.radians(3.0)  # rad, of a normal's error
 FRICTION = 0.1            # relative, of the friction coefficient's
