@@ -11,7 +11,8 @@ def grasp_msg(robot, obj_id, g, free_hand) -> Grasp:
     msg = Grasp(object_id=obj_id, end_effector=robot.end_effector, grasp_frame=convert.pose_msg(g.frame),
                 contacts=convert.point_msgs(g.contacts), normals=convert.vector_msgs(g.normals),
                 facets=[int(k) for k in g.faces], quality=g.quality, quality_l1=g.quality_l1,
-                quality_linf=g.quality_linf, penalty=g.penalty, force_closure=True)
+                quality_linf=g.quality_linf, penalty=g.penalty, force_closure=True,
+                quality_robust=g.quality_robust)
     if g.configuration is not None and not free_hand:
         msg.configuration = convert.joint_state(robot, g.configuration)
     return msg
