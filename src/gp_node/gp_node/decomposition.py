@@ -4,20 +4,25 @@
   normal to an inertial axis cuts the object into two closed parts, the cross section triangulated
   into both (manifold3d's exact plane split). One pair per axis; applied again to a part, it
   decomposes recursively. The parts are not convex in general.
-- Approximate convex decomposition (section 4.4): lambda-approximate convex components. The
-  thesis' cut at the deepest notch [Lien 05] is not reproduced here: CoACD (Wei et al. 2022,
-  concavity-aware cutting planes chosen by tree search) decomposes, its concavity threshold
-  playing lambda's part; its components are the convex hulls of the parts.
-- Concavity (section 4.4.1): how far the deepest notch lies below the convex hull's bridges,
-  measured along the hull's normals from points sampled on it (0 for a convex object).
+- Approximate convex decomposition (section 4.4): lambda-approximate convex components, by the
+  thesis' own cut at the deepest notch [Lien 05] (lien_amato.py: method approximate_convex), or
+  by CoACD (Wei et al. 2022, cutting planes chosen by tree search: method coacd), bounded (a
+  coarse preprocess, a short tree search, few hulls, the input decimated) and cached per mesh;
+  its components are the convex hulls of the parts.
+- Concavity (section 4.4.1): how far the deepest notch lies below the convex hull's bridges
+  (lien_amato.concavity; 0 for a convex object).
 """
 from __future__ import annotations
 
+import hashlib
+
 import coacd
+import fast_simplification
 import manifold3d
 import numpy as np
 import trimesh
 
+from . import lien_amato
 from .inertia import inertia
 
 coacd.set_log_level("error")
@@ -61,28 +66,53 @@ def inertial_axes_pairs(mesh: trimesh.Trimesh) -> list[tuple[trimesh.Trimesh, tr
 
 def concavity(mesh: trimesh.Trimesh, samples: int = 20000, seed: int = 0) -> float:
     """Section 4.4.1: the length of the straight line from the deepest notch to the convex hull
-    (m): from points sampled on the hull, along its inward normal, to the object's surface (0 where
-    the hull lies on the surface; across the hull where the line misses the object, a hole)."""
-    hull = mesh.convex_hull
-    points, face = trimesh.sample.sample_surface(hull, samples, seed=seed)
-    inward = -hull.face_normals[face]
-    start = points - 1e-6 * inward
-    depth = np.zeros(len(points))
-    hit, ray, _ = mesh.ray.intersects_location(start, inward, multiple_hits=False)
-    depth[ray] = np.linalg.norm(hit - points[ray], axis=1) * np.sign(np.einsum("ij,ij->i", hit - points[ray], inward[ray]))
-    missed = np.setdiff1d(np.arange(len(points)), ray)
-    if len(missed):
-        out, ray_out, _ = hull.ray.intersects_location(points[missed] + 1e-6 * inward[missed], inward[missed],
-                                                       multiple_hits=False)
-        depth[missed[ray_out]] = np.linalg.norm(out - points[missed[ray_out]], axis=1)
-    return float(max(depth.max(), 0.0))
+    (m), from `samples` points on the hull (lien_amato.pocket_points)."""
+    return lien_amato.concavity(mesh, samples, seed)
 
 
-def approximate_convex(mesh: trimesh.Trimesh, threshold: float = 0.05, max_parts: int = -1,
-                       seed: int = 0) -> list[trimesh.Trimesh]:
-    """Section 4.4: lambda-approximate convex components (CoACD's threshold, relative to the
-    object's size), largest volume first; at most `max_parts` (merged) if given."""
-    parts = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int32)),
-                            threshold=threshold, max_convex_hull=max_parts, seed=seed)
-    meshes = [trimesh.Trimesh(v, f) for v, f in parts]
-    return sorted(meshes, key=lambda m: -m.volume)
+def approximate_convex(mesh: trimesh.Trimesh, threshold: float = 0.05) -> tuple[list[trimesh.Trimesh], float]:
+    """Section 4.4, Alg. 13-14 (lien_amato.decompose): closed lambda-approximate convex parts,
+    largest first, and the concavity left (m); lambda = threshold x the object's size."""
+    return lien_amato.decompose(mesh, threshold)
+
+
+COACD = dict(preprocess_resolution=30, resolution=1000, mcts_nodes=10, mcts_iterations=40,
+             mcts_max_depth=2)      # CoACD's defaults (50, 2000, 20, 150, 3) take minutes on 16k facets
+COACD_FACETS = 4000                 # larger meshes are decimated first (quadric, fast_simplification)
+_coacd_cache: dict = {}
+
+
+def coacd_parts(mesh: trimesh.Trimesh, threshold: float = 0.05, max_parts: int = 12,
+                seed: int = 0) -> list[trimesh.Trimesh]:
+    """Section 4.4 by CoACD: convex components (threshold: its concavity bound, relative to the
+    object's size), largest first, at most `max_parts` (merged); cached per mesh and settings."""
+    key = (hashlib.sha1(np.ascontiguousarray(mesh.vertices).tobytes() + np.ascontiguousarray(mesh.faces).tobytes()
+                        ).hexdigest(), threshold, max_parts, seed)
+    if key not in _coacd_cache:
+        v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int32)
+        if len(f) > COACD_FACETS:
+            v, f = fast_simplification.simplify(v.astype(np.float32), f, 1 - COACD_FACETS / len(f))
+        parts = coacd.run_coacd(coacd.Mesh(np.asarray(v, float), np.asarray(f, np.int32)), threshold=threshold,
+                                max_convex_hull=max_parts, seed=seed, **COACD)
+        if len(_coacd_cache) > 16:
+            _coacd_cache.clear()
+        _coacd_cache[key] = sorted((trimesh.Trimesh(pv, pf) for pv, pf in parts), key=lambda m: -m.volume)
+    return list(_coacd_cache[key])
+
+
+BACKENDS = {"inertial_axes": "inertial axes (Alg. 12)", "approximate_convex": "Lien-Amato ACD (Alg. 13-14)",
+            "coacd": "CoACD"}
+
+
+def od_parts(mesh: trimesh.Trimesh, method: str = "", axis: int = -1, threshold: float = 0.0):
+    """OD_op's parts for a request: (parts, the backend that ran). inertial_axes (default): the
+    pairs of every axis (axis -1) or one; approximate_convex: Lien-Amato; coacd: CoACD."""
+    method = method or "inertial_axes"
+    if method == "approximate_convex":
+        parts = approximate_convex(mesh, threshold or 0.05)[0]
+    elif method == "coacd":
+        parts = coacd_parts(mesh, threshold or 0.05)
+    else:
+        pairs = inertial_axes_pairs(mesh)
+        parts = [p for pair in (pairs if axis < 0 else [pairs[axis]]) for p in pair]
+    return parts, BACKENDS[method]

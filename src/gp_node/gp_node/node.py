@@ -432,11 +432,7 @@ def decompose(a):
     r = a.req
     _, model = _object(a, r.object_id, r.mesh)
     try:
-        if r.method == "approximate_convex":
-            parts = decomposition.approximate_convex(model.mesh, r.threshold or 0.05)
-        else:
-            pairs = decomposition.inertial_axes_pairs(model.mesh)
-            parts = [p for pair in (pairs if r.axis < 0 else [pairs[r.axis]]) for p in pair]
+        parts, a.rep.backend = decomposition.od_parts(model.mesh, r.method, r.axis, r.threshold)
     except decomposition.DecompositionError as e:
         raise GenomError(e.name, e.detail) from None
     a.rep.parts = [mesh_msg.from_arrays(p.vertices, p.faces) for p in parts]

@@ -6,8 +6,9 @@ are found or LEVELS decompositions were made. The grasps of the level that found
 quality (Fig. 4.11: a bottle whose body is too wide for the hand is grasped by its neck).
 
 Inertial-axes decomposition cuts each component in two across its length (the plane normal to its
-axis of smallest moment, through its mass centre: Alg. 12); the approximate convex decomposition
-gives all its components at once (one level).
+axis of smallest moment, through its mass centre: Alg. 12); the approximate convex decompositions
+give all their components at once (one level): approximate_convex, the thesis' own (Lien-Amato,
+lien_amato.py, the default: fast), or coacd (CoACD, slower, bounded).
 """
 from __future__ import annotations
 
@@ -16,8 +17,8 @@ import time
 from . import decomposition
 from .planner import plan
 
-METHODS = ("inertial_axes", "approximate_convex")
-LEVELS = {"inertial_axes": 3, "approximate_convex": 1}
+METHODS = ("inertial_axes", "approximate_convex", "coacd")
+LEVELS = {"inertial_axes": 3, "approximate_convex": 1, "coacd": 1}
 SMALLEST = 0.02   # of the object's volume: smaller components are left ("small and less interesting")
 
 
@@ -25,8 +26,10 @@ def components(mesh, method: str, threshold: float = 0.05) -> list:
     """One decomposition step of `mesh`, largest component first."""
     if method == "inertial_axes":
         parts = list(decomposition.inertial_axes_pairs(mesh)[0])
+    elif method == "coacd":
+        parts = decomposition.coacd_parts(mesh, threshold)
     else:
-        parts = decomposition.approximate_convex(mesh, threshold)
+        parts = decomposition.approximate_convex(mesh, threshold)[0]
     return sorted(parts, key=lambda p: -p.volume)
 
 
