@@ -124,7 +124,7 @@ def test_the_non_convex_planner_grasps_a_bottle_by_its_neck():
 
 
 def test_double_grasps_hold_a_bar_by_its_two_halves_with_the_hands_apart():
-    from gp_node.double_grasp import Hands, plan_double
+    from gp_node.double_grasp import Hands, plan_double, too_small
     from gp_node.planner import ObjectModel
     from imap_robots import load
 
@@ -137,3 +137,67 @@ def test_double_grasps_hold_a_bar_by_its_two_halves_with_the_hands_apart():
     assert Hands(robot, robot).apart(first, second) and not Hands(robot, robot).apart(first, first)
     tiny = ObjectModel.build(trimesh.creation.box((0.01, 0.01, 0.01)))          # nothing to hold twice
     assert plan_double(robot, robot, tiny, np.eye(4))[0] is None
+    assert "too small for two hands" in too_small(tiny, robot, robot) and not too_small(obj, robot, robot)
+
+
+def _hand_geometries(robot, grasp):
+    """The hand's coal shapes and world placements at the grasp, from pinocchio directly."""
+    import coal
+    import pinocchio as pin
+
+    from gp_node.reach import finger_joints
+
+    q = robot.neutral()
+    q[robot.finger_idx] = finger_joints(robot, grasp.fingers)
+    data, gdata = robot.model.createData(), pin.GeometryData(robot.geom)
+    pin.framesForwardKinematics(robot.model, data, q)
+    pin.updateGeometryPlacements(robot.model, data, robot.geom, gdata, q)
+    to_world = grasp.frame @ np.linalg.inv(data.oMf[robot.tool_frame].homogeneous)
+    joints = {robot.model.getJointId(n) for n in robot.finger_names + ("j6",)}
+    out = []
+    for g, placement in zip(robot.geom.geometryObjects, gdata.oMg):
+        if g.parentJoint in joints and not g.name.startswith("link6"):
+            pose = to_world @ placement.homogeneous
+            out.append((g.geometry, coal.Transform3s(pose[:3, :3].copy(), pose[:3, 3].copy())))
+    return out
+
+
+def _hands_collide(robot_a, grasp_a, robot_b, grasp_b) -> bool:
+    import coal
+
+    req = coal.CollisionRequest()
+    return any(coal.collide(sa, ta, sb, tb, req, coal.CollisionResult())
+               for sa, ta in _hand_geometries(robot_a, grasp_a) for sb, tb in _hand_geometries(robot_b, grasp_b))
+
+
+def _in_force_closure(grasp, centre, mu=0.5, m=8) -> bool:
+    """The origin strictly inside the convex hull of the primitive wrenches (friction cones of m
+    edges, torques about `centre`)."""
+    from scipy.spatial import ConvexHull
+
+    wrenches = []
+    for p, n in zip(grasp.contacts, grasp.normals):
+        t1 = np.cross(n, [1.0, 0, 0] if abs(n[0]) < 0.9 else [0, 1.0, 0])
+        t1 /= np.linalg.norm(t1)
+        t2 = np.cross(n, t1)
+        for a in 2 * np.pi * np.arange(m) / m:
+            f = n + mu * (np.cos(a) * t1 + np.sin(a) * t2)
+            wrenches.append(np.concatenate([f, np.cross(p - centre, f) / 0.05]))
+    hull = ConvexHull(np.array(wrenches))
+    return bool(np.all(hull.equations[:, -1] < -1e-9))
+
+
+@pytest.mark.parametrize("shape, receiver", [(shapes.glass, "gripper3"), (shapes.bar, "gripper3"),
+                                             (shapes.bottle, "barrett")])   # two grippers cannot share its neck
+def test_double_grasps_are_apart_and_each_in_force_closure(shape, receiver):
+    from gp_node.double_grasp import plan_double
+    from gp_node.planner import ObjectModel
+    from imap_robots import load
+
+    robot, other, obj = load("gripper3"), load(receiver), ObjectModel.build(shape())
+    first, second, parts, tried, _ = plan_double(robot, other, obj, np.eye(4))
+    assert first is not None and len(parts) == 2
+    assert not _hands_collide(robot, first, other, second)
+    assert _hands_collide(robot, first, robot, first)                            # the check can fail
+    for g in (first, second):
+        assert _in_force_closure(g, obj.inertia.center)

@@ -97,7 +97,7 @@ def test_refusals_name_their_exception_and_the_module_keeps_serving(gp_graph, cl
 
 
 def bottle_mesh():
-    from test_decomposition import bottle
+    from gp_node.shapes import bottle
 
     b = bottle()
     return b, mesh_msg.from_arrays(b.vertices, b.faces)
@@ -127,6 +127,9 @@ def test_decompose_od_op(gp_graph, client):
         assert pairs.volumes[2 * k] + pairs.volumes[2 * k + 1] == pytest.approx(solid.volume, rel=1e-4)
     across = client.call(Decompose, "/gp/decompose", mesh=mesh, timeout=60)      # axis 0: the length
     assert len(across.parts) == 2 and across.volumes == pytest.approx(pairs.volumes[:2])
+    acd = client.call(Decompose, "/gp/decompose", mesh=mesh, method="approximate_convex", timeout=60)
+    assert acd.success and acd.backend.startswith("Lien-Amato") and len(acd.parts) == 2   # body and neck
+    assert sum(acd.volumes) == pytest.approx(solid.volume, rel=0.01) and across.backend.startswith("inertial")
     box = trimesh.creation.box((0.05, 0.04, 0.12))
     cases = [(dict(object_id="ghost"), "gp::unknown_object"), (dict(mesh=mesh, method="voronoi"), "genom::bad_input"),
              (dict(mesh=mesh, axis=3), "genom::bad_input"), (dict(), "genom::bad_input")]

@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import hashlib
+import multiprocessing
 
 import coacd
 import fast_simplification
@@ -76,24 +77,40 @@ def approximate_convex(mesh: trimesh.Trimesh, threshold: float = 0.05) -> tuple[
     return lien_amato.decompose(mesh, threshold)
 
 
-COACD = dict(preprocess_resolution=30, resolution=1000, mcts_nodes=10, mcts_iterations=40,
+COACD = dict(preprocess_resolution=30, resolution=500, mcts_nodes=8, mcts_iterations=20,
              mcts_max_depth=2)      # CoACD's defaults (50, 2000, 20, 150, 3) take minutes on 16k facets
-COACD_FACETS = 4000                 # larger meshes are decimated first (quadric, fast_simplification)
+COACD_FACETS = 1500                 # larger meshes are decimated first (quadric, fast_simplification)
+COACD_SECONDS = 10.0                # its time budget: past it, the run is stopped (gp::timeout)
 _coacd_cache: dict = {}
 
 
-def coacd_parts(mesh: trimesh.Trimesh, threshold: float = 0.05, max_parts: int = 12,
-                seed: int = 0) -> list[trimesh.Trimesh]:
+def _run_coacd(v, f, threshold, max_parts, seed, out):
+    parts = coacd.run_coacd(coacd.Mesh(v, f), threshold=threshold, max_convex_hull=max_parts, seed=seed, **COACD)
+    out.send([(np.asarray(pv), np.asarray(pf)) for pv, pf in parts])
+
+
+def coacd_parts(mesh: trimesh.Trimesh, threshold: float = 0.05, max_parts: int = 12, seed: int = 0,
+                budget: float = COACD_SECONDS) -> list[trimesh.Trimesh]:
     """Section 4.4 by CoACD: convex components (threshold: its concavity bound, relative to the
-    object's size), largest first, at most `max_parts` (merged); cached per mesh and settings."""
+    object's size), largest first, at most `max_parts` (merged); cached per mesh and settings. It
+    runs in a child process, stopped after `budget` seconds (DecompositionError gp::timeout)."""
     key = (hashlib.sha1(np.ascontiguousarray(mesh.vertices).tobytes() + np.ascontiguousarray(mesh.faces).tobytes()
                         ).hexdigest(), threshold, max_parts, seed)
     if key not in _coacd_cache:
         v, f = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int32)
         if len(f) > COACD_FACETS:
             v, f = fast_simplification.simplify(v.astype(np.float32), f, 1 - COACD_FACETS / len(f))
-        parts = coacd.run_coacd(coacd.Mesh(np.asarray(v, float), np.asarray(f, np.int32)), threshold=threshold,
-                                max_convex_hull=max_parts, seed=seed, **COACD)
+        ctx = multiprocessing.get_context("fork")
+        recv, send = ctx.Pipe(duplex=False)
+        child = ctx.Process(target=_run_coacd, args=(np.asarray(v, float), np.asarray(f, np.int32), threshold,
+                                                     max_parts, seed, send), daemon=True)
+        child.start()
+        ready = recv.poll(budget)
+        parts = recv.recv() if ready else None
+        child.terminate()
+        child.join()
+        if parts is None:
+            raise DecompositionError("gp::timeout", f"CoACD did not finish within its {budget:.0f} s budget")
         if len(_coacd_cache) > 16:
             _coacd_cache.clear()
         _coacd_cache[key] = sorted((trimesh.Trimesh(pv, pf) for pv, pf in parts), key=lambda m: -m.volume)

@@ -1,8 +1,10 @@
 """IGP_op: interactive (double) grasps for a hand-over (thesis 4.6, Alg. 16): two grasps on one
 object, one on each component of a decomposition, whose hands do not collide with each other.
 
-The object is decomposed (inertial axes: the pair across its length first, then the other two
-axes' pairs, then the parts' own pairs, up to LEVELS); for each pair of components the random
+The object is decomposed: first its approximate convex parts (Lien-Amato, the fast decomposition:
+a bottle's body and neck, a mug's body and handle), two by two; then the inertial-axes pairs of
+each of those parts (the pair across its length first, then the other two axes'), then the
+halves' own pairs, up to LEVELS (a convex bar: its two halves). For each pair of components the random
 grasp planner plans on each (frames from the component, contacts, quality and collisions of the
 whole object, hand alone: where the robots stand is decided later, by the exchange), and the pairs
 of grasps, best first by their lower quality, are checked hand against hand (coal). The first
@@ -16,12 +18,18 @@ import itertools
 import coal
 import numpy as np
 
-from . import decomposition
+from imap_robots import params as P
+
+from . import decomposition, lien_amato
 from .planner import Counts, plan
 from .reach import HandChecker, finger_joints
 
-LEVELS = 2          # decompositions in a row (the thesis' limit of tries)
+LEVELS = 2          # inertial-axes decompositions in a row (the thesis' limit of tries)
 CANDIDATES = 10     # grasps planned on each component
+TRIES = 24          # pairs of components tried at most
+SMALLEST = 0.02     # of the object's volume: smaller parts are left ("small and less interesting")
+HAND_WIDTH = {"gripper3": P.GRIPPER3_TIP_SPACING + 2 * P.GRIPPER3_TIP_RADIUS,   # m of the object a
+              "barrett": 2 * P.BH_PALM_RADIUS}                                   # hand's fingers cover
 
 
 class Hands:
@@ -43,31 +51,60 @@ class Hands:
         return True
 
 
-def component_pairs(mesh, levels: int = LEVELS):
-    """Alg. 16's decompositions: the three inertial-axes pairs of `mesh`, then those of each part."""
-    level = [mesh]
+def component_pairs(mesh, levels: int = LEVELS, threshold: float = 0.05):
+    """Alg. 16's decompositions: the approximate convex parts of `mesh` two by two (largest
+    first), then the three inertial-axes pairs of each part (or of `mesh`, convex), then those of
+    each half, `levels` deep."""
+    parts = [p for p in lien_amato.decompose(mesh, threshold)[0] if p.volume >= SMALLEST * mesh.volume]
+    if len(parts) > 1:
+        yield from itertools.combinations(parts, 2)
+    level = parts if len(parts) > 1 else [mesh]
     for _ in range(levels):
-        parts = []
+        halves = []
         for m in level:
             for pair in decomposition.inertial_axes_pairs(m):
                 yield pair
-                parts += pair
-        level = parts
+                halves += pair
+        level = halves
+
+
+def too_small(obj, robot_a, robot_b) -> str:
+    """Why two hands cannot hold the object apart, if its length alone tells: "" otherwise."""
+    need = HAND_WIDTH.get(robot_a.end_effector, 0.0) + HAND_WIDTH.get(robot_b.end_effector, 0.0)
+    length = float(obj.extents.max())
+    if length >= need:
+        return ""
+    return (f"the object is too small for two hands: {100 * length:.1f} cm long, and the two hands' fingers "
+            f"cover {100 * need:.1f} cm side by side")
+
+
+def _assignments(pairs, swap: bool):
+    """Each pair of components as it comes, and (two different hands) the other way round too:
+    the receiver's hand may hold what the giver's cannot (a bottle's body)."""
+    for a, b in pairs:
+        yield a, b
+        if swap:
+            yield b, a
 
 
 def plan_double(robot_a, robot_b, obj, pose, obstacles=(), *, levels: int = LEVELS, **kw):
     """(grasp for robot_a, grasp for robot_b, the two components, pairs tried, counts), or None in
     place of the grasps when no pair of components gives two grasps whose hands are apart."""
     hands, counts, tried = Hands(robot_a, robot_b), Counts(), 0
-    for part_a, part_b in component_pairs(obj.mesh, levels):
+    pairs = _assignments(component_pairs(obj.mesh, levels), robot_a.end_effector != robot_b.end_effector)
+    for part_a, part_b in itertools.islice(pairs, TRIES):
         tried += 1
         found = []
         for robot, part in ((robot_a, part_a), (robot_b, part_b)):
             grasps, c = plan(robot, obj, pose, obstacles, free_hand=True, collect=CANDIDATES, part=obj.part(part), **kw)
             counts.add(c)
             found.append(grasps)
-        pairs = sorted(itertools.product(*found), key=lambda p: -min(p[0].quality, p[1].quality))
-        best = next((p for p in pairs if hands.apart(*p)), None)
+            if not grasps:
+                break
+        if len(found) < 2:
+            continue
+        pairs_found = sorted(itertools.product(*found), key=lambda p: -min(p[0].quality, p[1].quality))
+        best = next((p for p in pairs_found if hands.apart(*p)), None)
         if best is not None:
             return best[0], best[1], (part_a, part_b), tried, counts
     return None, None, None, tried, counts

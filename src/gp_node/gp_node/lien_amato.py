@@ -59,7 +59,7 @@ def pocket_points(mesh: trimesh.Trimesh, samples: int = SAMPLES, seed: int = 0):
         k = dist.argmin(1)
         wall = dist[np.arange(m), k]
         pocket[far] = np.where(np.isfinite(wall)[:, None], at[np.arange(m), k], mid)
-        depth[far] = np.minimum(np.nan_to_num(across / 2), np.nan_to_num(wall, posinf=np.inf))
+        depth[far] = np.minimum(np.where(np.isfinite(across), across / 2, 0.0), wall)
     return pocket, np.maximum(depth, 0.0)
 
 

@@ -40,7 +40,7 @@ from imap_robots.tool_line import offset_configuration, tool_line
 
 from . import decomposition, path_planning, placements, world
 from .compatibility import placing_configuration
-from .double_grasp import plan_double
+from .double_grasp import plan_double, too_small
 from .mesh_check import MeshError, checked_mesh
 from .nonconvex import METHODS, plan_by_parts
 from .planner import ObjectModel, with_linf
@@ -464,8 +464,8 @@ def plan_double_grasp(a):
         raise GenomError(e.name, f"decomposing the object: {e.detail}") from None
     a.rep.pairs_tried, a.rep.counts = tried, counts_msg(counts)
     if first is None:
-        raise GenomError("gp::no_double_grasp", f"no pair of components of {tried} gave two grasps with the hands "
-                         f"apart: {counts.summary()}")
+        raise GenomError("gp::no_double_grasp", too_small(model, giver, receiver) or f"no pair of components of "
+                         f"{tried} gave two grasps with the hands apart: {counts.summary()}")
     a.rep.first = grasp_msg(giver, r.object_id, with_linf(model, pose, first, mu), True)
     a.rep.second = grasp_msg(receiver, r.object_id, with_linf(model, pose, second, mu), True)
     a.rep.components = [mesh_msg.from_arrays(p.vertices, p.faces) for p in parts]
