@@ -84,9 +84,15 @@ def main():
             runs = []
             for _ in range(args.runs if method != "coacd" else 1):
                 decomposition._coacd_cache.clear()
-                (parts, _), d, dc = timed(decomposition.od_parts, mesh, method)
+                try:
+                    (parts, _), d, dc = timed(decomposition.od_parts, mesh, method)
+                except decomposition.DecompositionError as e:
+                    print(f"{name:<10}{len(mesh.faces):>7} {method:<19} {e.name}: {e.detail}", flush=True)
+                    break
                 grasps, g, gc = timed(grasp_parts, gripper, obj, parts)
                 runs.append((d, dc, g, gc, len(parts), len(grasps), grasps[0].quality if grasps else 0.0))
+            if not runs:
+                continue
             d, dc, g, gc, n, k, q = (float(np.median(c)) for c in zip(*runs))
             left = 100 * left_concavity(parts)
             thesis = TABLE_5_2.get(name) if method == "approximate_convex" else None
