@@ -32,7 +32,7 @@ from imap_robots.scene import Scene
 from . import decomposition, motions, path_planning, placements
 from .checks import check, check_decompose, check_double, check_path, object_given
 from .compatibility import placing_configuration
-from .double_grasp import plan_double
+from .double_grasp import plan_double, too_small
 from .msgs import counts_msg, grasp_msg, meshes_msg, path_msg, placement_msgs
 from .nonconvex import plan_by_parts
 from .planner import with_linf
@@ -253,11 +253,7 @@ def decompose(a):
     t0 = time.perf_counter()
     r = a.req
     model, _, _ = _target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh)
-    if r.method == "approximate_convex":
-        parts = decomposition.approximate_convex(model.mesh, r.threshold or 0.05)
-    else:
-        pairs = decomposition.inertial_axes_pairs(model.mesh)
-        parts = [p for pair in (pairs if r.axis < 0 else [pairs[r.axis]]) for p in pair]
+    parts, a.rep.backend = decomposition.od_parts(model.mesh, r.method, r.axis, r.threshold)
     a.rep.parts, a.rep.volumes = meshes_msg(parts), [float(p.volume) for p in parts]
     a.rep.concavity = decomposition.concavity(model.mesh)
     a.rep.seconds = time.perf_counter() - t0
@@ -277,8 +273,8 @@ def plan_double_grasp(a):
         raise decomposition.DecompositionError(e.name, f"decomposing the object: {e.detail}")
     a.rep.pairs_tried, a.rep.counts = tried, counts_msg(counts)
     if first is None:
-        raise GenomError("gp::no_double_grasp", f"no pair of components of {tried} gave two grasps with the hands "
-                         f"apart: {counts.summary()}")
+        raise GenomError("gp::no_double_grasp", too_small(model, giver, receiver) or f"no pair of components of "
+                         f"{tried} gave two grasps with the hands apart: {counts.summary()}")
     a.rep.first = grasp_msg(giver, r.object_id, with_linf(model, pose, first, mu), True)
     a.rep.second = grasp_msg(receiver, r.object_id, with_linf(model, pose, second, mu), True)
     a.rep.components = meshes_msg(parts)
@@ -299,11 +295,11 @@ component = Component(
     services=[
         Activity("plan_grasp", PlanGrasp, task="planner", validate=check,
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_grasp", "unreachable",
-                         "no_partition", "no_path"],
+                         "no_partition", "no_path", "timeout"],
                  codels=_codels(plan_grasp, "object_id")),
         Activity("plan_grasp_set", PlanGraspSet, task="planner", validate=check,
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_grasp", "unreachable",
-                         "no_partition"],
+                         "no_partition", "timeout"],
                  codels=_codels(plan_grasp_set, "object_id")),
         Activity("plan_path", PlanPath, task="planner", validate=check_path,
                  throws=["unknown_object", "unknown_planner", "start_in_collision", "goal_in_collision",
@@ -318,10 +314,10 @@ component = Component(
                  codels=_codels(check_compatibility, "object_id")),
         Activity("plan_double_grasp", PlanDoubleGrasp, task="planner", validate=check_double,
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_double_grasp",
-                         "no_partition"],
+                         "no_partition", "timeout"],
                  codels=_codels(plan_double_grasp, "object_id")),
         Activity("decompose", Decompose, task="planner", validate=check_decompose,
-                 throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_partition"],
+                 throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_partition", "timeout"],
                  codels=_codels(decompose, "object_id")),
     ],
 )
