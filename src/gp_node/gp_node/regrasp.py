@@ -1,0 +1,313 @@
+"""RG_op: regrasping through the manipulation graph (thesis 2.1.7, Table 2.1; chapter 1 after
+Alami 89 and Koga 94).
+
+The discrete case of Alami 89: a finite set of grasps -- SG_op's set, in the object frame, so that
+one grasp can be tried in every placement -- and a finite set of placements: SP_op's stable resting
+faces at a few yaws on sites of the supports (where the object is, at the goal, at the centre of
+every other support), plus the start and the goal. A node is a pair (placement, grasp) of
+Grasp ∩ Placement: the hand clear of the obstacles (the planner's vectorised hand test) and a
+collision-free whole-robot configuration holding the object there (CT_op's placing_configuration)
+that also grasps it at rest. A transfer edge keeps the grasp and changes the placement (the robot
+carries the object); a regrasp edge keeps the placement and changes the grasp (the robot lets go and
+grasps it again). A path's steps are its transfers, each a (grasp, placement).
+
+`search` is A* on (transfers, object path length) compared lexicographically -- the fewest
+re-placements first, then the shortest way for the object -- with an admissible heuristic (one
+more transfer and the straight distance to the nearest goal until at a goal). The graph is lazy: a
+node is validated when the search pops it, and only once (`Graph` keeps every verdict, and `Graphs`
+keeps the graph of an object in a scene for the next requests, as world.Planners keeps the PRM
+roadmaps). Transit and transfer paths between the steps' configurations are PP_op's, planned when
+the steps are executed.
+"""
+from __future__ import annotations
+
+import hashlib
+import heapq
+import itertools
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from imap_robots import collision
+from imap_robots.scene import Scene
+
+from . import placements as sp
+from .compatibility import RELEASE_HEIGHT, placing_configuration
+from .hand_obstacles import COLLIDES
+from .planner import Grasp, plan as plan_grasps
+from .reach import HandChecker, finger_joints
+
+SET_SIZE = 24              # grasps asked of SG_op
+YAWS = (0.0, np.pi / 2, np.pi, -np.pi / 2)   # of every resting face at a site
+BUDGET = 10.0              # s
+
+
+class NoRegrasp(Exception):
+    name = "gp::no_regrasp"
+
+    def __init__(self, detail: str, counts: "Counts"):
+        super().__init__(detail)
+        self.detail, self.counts = detail, counts
+
+
+@dataclass(frozen=True)
+class Place:
+    pose: np.ndarray       # 4x4 object frame in the world
+    support: str
+
+    @property
+    def key(self) -> bytes:
+        return np.round(self.pose, 4).tobytes()
+
+
+@dataclass
+class Node:
+    release: np.ndarray    # holds the object RELEASE_HEIGHT above the placement (CT_op)
+    grasp: np.ndarray      # the same base, the object grasped at rest there
+
+
+@dataclass
+class Step:
+    grasp: Grasp           # world frame at the pick, its configuration grasping the object there
+    place: Place           # where the object is put down
+    release: np.ndarray    # configuration letting it go there
+
+
+@dataclass
+class Counts:
+    placements: int = 0
+    grasps: int = 0
+    explored: int = 0      # nodes whose validity the search asked for
+    valid: int = 0
+    checked: int = 0       # of those, checked in this request (the others: the graph's memory)
+    edges: int = 0
+    seconds: float = 0.0
+
+    def summary(self) -> str:
+        return (f"{self.explored} nodes explored of {self.placements} placements x {self.grasps} grasps "
+                f"({self.valid} valid, {self.checked} checked now), {self.edges} edges")
+
+
+@dataclass
+class Found:
+    path: list | None      # nodes (placement index, grasp index) from the start to a goal
+    reason: str = ""
+    counts: Counts = field(default_factory=Counts)
+
+
+def search(poses: np.ndarray, goal: np.ndarray, grasps: int, valid, radius: float = 0.0,
+           deadline: float = np.inf) -> Found:
+    """A* over the nodes (i, j): placement poses[i] (poses[0] the start), grasp j < `grasps`;
+    `goal` (P,) marks the goal placements, valid(i, j) says whether the node is in the graph. The
+    object path length of a transfer is its displacement plus `radius` x its rotation angle."""
+    P = len(poses)
+    t, R = poses[:, :3, 3], poses[:, :3, :3]
+    cos = (np.einsum("aij,bij->ab", R, R) - 1) / 2
+    dist = np.linalg.norm(t[:, None] - t[None], axis=2) + radius * np.arccos(np.clip(cos, -1, 1))
+    goals = np.flatnonzero(goal)
+    h_len = np.linalg.norm(t[:, None] - t[goals][None], axis=2).min(1) * ~goal
+    h_moves = (~goal).astype(int)
+    counts = Counts(placements=P, grasps=grasps)
+    nodes = {}
+
+    def check(i, j):
+        if (i, j) not in nodes:
+            nodes[i, j] = bool(valid(i, j))
+            counts.explored += 1
+            counts.valid += nodes[i, j]
+        return nodes[i, j]
+
+    # the two ends first: without a node at the start or at a goal there is no path
+    for where, ends in (("where it is", [0]), ("at the goal", goals)):
+        if not any(check(i, j) for i in ends for j in range(grasps)):
+            return Found(None, f"no grasp of the {grasps} holds the object {where}", counts)
+    at_goal = {j for (i, j), ok in nodes.items() if ok and goal[i]}
+    tie = itertools.count()
+    heap = [(h_moves[0], h_len[0], j not in at_goal, -next(tie), 0, 0.0, 0, j, False, None) for j in range(grasps)]
+    heapq.heapify(heap)
+    done = {}
+    while heap:
+        if time.perf_counter() > deadline:
+            return Found(None, "the time budget ran out", counts)
+        _, _, _, _, moves, length, i, j, regrasped, parent = heapq.heappop(heap)
+        state = (i, j, regrasped)
+        if state in done or not check(i, j):
+            continue
+        done[state] = parent
+        if goal[i]:
+            at_goal.add(j)
+            if moves:
+                return Found(_path(done, state), "", counts)
+        children = [(k, j, False, moves + 1, length + dist[i, k]) for k in range(1, P) if k != i]
+        if not regrasped and i and not goal[i]:
+            children += [(i, g, True, moves, length) for g in range(grasps) if g != j]
+        for k, g, rg, m, L in children:
+            if nodes.get((k, g)) is False or (k, g, rg) in done:
+                continue
+            counts.edges += 1
+            heapq.heappush(heap, (m + h_moves[k], L + h_len[k], g not in at_goal, -next(tie), m, L, k, g, rg, state))
+    return Found(None, "the graph holds no path", counts)
+
+
+def _path(done, state):
+    out = []
+    while state is not None:
+        out.append(state[:2])
+        state = done[state]
+    return out[::-1]
+
+
+def site_places(model, support: str, top: float, polygon: np.ndarray, xy, yaws=YAWS) -> list[Place]:
+    """SP_op's stable placements of the object at `xy` on a support, each resting face at `yaws`,
+    those whose footprint lies on the support's top."""
+    out = []
+    for p in sp.stable_placements(model.mesh, model.inertia.center):
+        for yaw in yaws:
+            pose = sp.placement_pose(model.mesh, p, top, xy, yaw)
+            hull = model.mesh.convex_hull.vertices @ pose[:3, :3].T + pose[:3, 3]
+            if sp.inside_polygon(hull[hull[:, 2] < top + 1e-4, :2], polygon):
+                out.append(Place(pose, support))
+    return out
+
+
+def support_under(model, pose, tops: dict, tol: float = 0.01) -> str:
+    """The support whose top the object at `pose` rests on ('' if none)."""
+    v = model.mesh.vertices @ pose[:3, :3].T + pose[:3, 3]
+    low, xy = v[:, 2].min(), v[:, :2].mean(0)
+    for name, (top, polygon) in tops.items():
+        if abs(low - top) < tol and sp.inside_polygon(xy[None], polygon):
+            return name
+    return ""
+
+
+def spread(grasps: list[Grasp], n: int) -> list[Grasp]:
+    """n grasps of a ranked set, taken in turn from each approach direction and closing axis (the
+    planner's frames come axis by axis: a regrasp needs grasps from every side), best first."""
+    keys = [tuple(np.round(g.frame[:3, 2], 1)) + tuple(np.round(np.abs(g.frame[:3, 0]), 1)) for g in grasps]
+    groups = {}
+    for g, k in zip(grasps, keys):
+        groups.setdefault(k, []).append(g)
+    turns = itertools.zip_longest(*groups.values())
+    return [g for turn in turns for g in turn if g is not None][:n]
+
+
+class Graph:
+    """The manipulation graph of one object among fixed obstacles: SG_op's grasp set (object
+    frame) and every node validated so far."""
+
+    def __init__(self, robot, model, obstacles, seed: int = 0, set_size: int = SET_SIZE):
+        """obstacles: [(name, vertices, faces, 4x4 pose)], the supports among them."""
+        self.robot, self.model, self.seed = robot, model, seed
+        found, _ = plan_grasps(robot, model, np.eye(4), free_hand=True, collect=10 * set_size, seed=seed)
+        self.grasps = spread(found, set_size)
+        self.frames = np.array([g.frame for g in self.grasps]).reshape(-1, 4, 4)
+        self.fingers = [finger_joints(robot, g.fingers) for g in self.grasps]
+        self.hand = HandChecker(robot, [], obstacles)
+        self.geoms = [(k, collision.solid(v, f), None, p) for k, v, f, p in obstacles]
+        self.scene = Scene(robot, self.geoms)
+        self.data = self.scene.data()
+        self.held = {}                     # grasp -> (scene with the object attached there, data)
+        self.clear = {}                    # place key -> (G,) the hand is not in an obstacle
+        self.nodes = {}                    # (place key, grasp) -> Node | None
+        self.start_base = None
+        self.checked = 0
+
+    def node(self, place: Place, j: int) -> Node | None:
+        key = (place.key, j)
+        if key not in self.nodes:
+            if place.key not in self.clear:
+                frames = place.pose @ self.frames
+                self.clear[place.key] = self.hand.obstacle_states(
+                    frames, np.array([g.fingers for g in self.grasps])) != COLLIDES
+            self.nodes[key] = self._check(place, j) if self.clear[place.key][j] else None
+        return self.nodes[key]
+
+    def _check(self, place: Place, j: int) -> Node | None:
+        """CT_op at the placement, then the same base grasping the object at rest."""
+        self.checked += 1
+        r = self.robot
+        if j not in self.held:
+            v, f = self.model.mesh.vertices, self.model.mesh.faces
+            scene = Scene(r, self.geoms, attached=("object", v, f, np.linalg.inv(self.frames[j])))
+            self.held[j] = scene, scene.data()
+        scene, data = self.held[j]
+        q, _ = placing_configuration(r, scene, self.frames[j], place.pose, self.fingers[j], seed=self.seed,
+                                     start_base=self.start_base)
+        if q is None:
+            return None
+        pick = q.copy()
+        pick[r.arm_idx] = r.arm_ik(place.pose @ self.frames[j], q[r.base_idx], q[r.arm_idx])[0]
+        if np.isnan(pick).any() or not r.within_limits(pick)[0] or not self.scene.free(pick, self.data):
+            return None
+        return Node(q, pick)
+
+    def grasp_at(self, j: int, pose: np.ndarray, q: np.ndarray) -> Grasp:
+        """Grasp j of the set in the world with the object at `pose`, configuration q."""
+        g, rot = self.grasps[j], pose[:3, :3]
+        return Grasp(frame=pose @ g.frame, contacts=g.contacts @ rot.T + pose[:3, 3], normals=g.normals @ rot.T,
+                     faces=g.faces, fingers=g.fingers, quality=g.quality, quality_l1=g.quality_l1,
+                     penalty=g.penalty, quality_linf=g.quality_linf, configuration=q)
+
+
+class Graphs:
+    """The manipulation graphs per (robot, object, obstacles, seed); a few are kept."""
+
+    def __init__(self, keep: int = 4):
+        self.cache, self.keep = {}, keep
+
+    def get(self, robot, model, obstacles, seed: int = 0) -> Graph:
+        h = hashlib.sha1(robot.end_effector.encode() + np.int64(seed).tobytes())
+        for arr in (model.mesh.vertices, model.mesh.faces):
+            h.update(np.ascontiguousarray(arr).tobytes())
+        for name, v, f, pose in sorted(obstacles, key=lambda o: o[0]):
+            h.update(name.encode() + np.ascontiguousarray(pose, float).tobytes() + np.ascontiguousarray(v, float).tobytes())
+        key = h.hexdigest()
+        if key not in self.cache:
+            if len(self.cache) >= self.keep:
+                self.cache.pop(next(iter(self.cache)))
+            self.cache[key] = Graph(robot, model, obstacles, seed)
+        return self.cache[key]
+
+
+def plan(graph: Graph, start: np.ndarray, supports: dict, target: np.ndarray | None = None,
+         support: str = "", near=None, time_budget: float = BUDGET, start_base=None) -> tuple[list[Step], Counts]:
+    """RG_op: the steps taking the object from `start` (4x4) to the goal -- the `target` pose, or a
+    stable placement on `support` at `near` (x, y; None: the support's centre) -- or NoRegrasp.
+    supports: {name: world vertices} of the support surfaces."""
+    t0 = time.perf_counter()
+    model = graph.model
+    tops = {k: sp.support_top(v) for k, v in supports.items()}
+    if target is not None:
+        goals = [Place(np.asarray(target, float), support or support_under(model, target, tops))]
+    else:
+        top, polygon = tops[support]
+        goals = site_places(model, support, top, polygon, polygon.mean(0) if near is None else near)
+    here = Place(np.asarray(start, float), support_under(model, start, tops))
+    # intermediate sites: where the object is, at the goal, the centre of every other support
+    sites = {p.support: (p.pose @ np.append(model.mesh.center_mass, 1))[:2] for p in (goals[0], here)}
+    others = [p for k, (top, polygon) in tops.items()
+              for p in site_places(model, k, top, polygon, sites.get(k, polygon.mean(0)))]
+    seen = {p.key for p in goals} | {here.key}
+    others = [p for p in others if not (p.key in seen or seen.add(p.key))]
+    places = [here, *goals, *others]
+    goal = np.zeros(len(places), bool)
+    goal[1:1 + len(goals)] = True
+    graph.start_base = start_base
+    checked = graph.checked
+    found = search(np.array([p.pose for p in places]), goal, len(graph.grasps),
+                   lambda i, j: graph.node(places[i], j) is not None, model.inertia.radius,
+                   t0 + (time_budget or BUDGET))
+    counts = found.counts
+    counts.checked, counts.seconds = graph.checked - checked, time.perf_counter() - t0
+    if found.path is None:
+        raise NoRegrasp(f"{found.reason}: {counts.summary()}", counts)
+    steps = []
+    for (i, j), (k, g) in zip(found.path[:-1], found.path[1:]):
+        if k != i:      # a transfer: pick at placement i with grasp j, put down at k
+            pick = graph.node(places[i], j).grasp
+            steps.append(Step(graph.grasp_at(j, places[i].pose, pick), places[k], graph.node(places[k], j).release))
+    return steps, counts
+
+
+__all__ = ["BUDGET", "Graph", "Graphs", "NoRegrasp", "Place", "RELEASE_HEIGHT", "plan", "search", "site_places"]
