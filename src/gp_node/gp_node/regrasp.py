@@ -12,8 +12,10 @@ carries the object); a regrasp edge keeps the placement and changes the grasp (t
 grasps it again). A path's steps are its transfers, each a (grasp, placement).
 
 `search` is A* on (transfers, object path length) compared lexicographically -- the fewest
-re-placements first, then the shortest way for the object -- with an admissible heuristic (one
-more transfer and the straight distance to the nearest goal until at a goal). The graph is lazy: a
+re-placements first, then the shortest way for the object -- with a consistent heuristic: until at
+a goal, one more transfer (two after a regrasp to a grasp that no goal placement takes, or at a
+placement where none of those passes the cheap hand test) and the straight distance to the
+nearest goal. The graph is lazy: a
 node is validated when the search pops it, and only once (`Graph` keeps every verdict, and `Graphs`
 keeps the graph of an object in a scene for the next requests, as world.Planners keeps the PRM
 roadmaps). Transit and transfer paths between the steps' configurations are PP_op's, planned when
@@ -40,7 +42,7 @@ from .reach import HandChecker, finger_joints
 
 SET_SIZE = 24              # grasps asked of SG_op
 YAWS = (0.0, np.pi / 2, np.pi, -np.pi / 2)   # of every resting face at a site
-BUDGET = 10.0              # s
+BUDGET = 30.0              # s
 
 
 class NoRegrasp(Exception):
@@ -97,17 +99,17 @@ class Found:
 
 
 def search(poses: np.ndarray, goal: np.ndarray, grasps: int, valid, radius: float = 0.0,
-           deadline: float = np.inf) -> Found:
+           deadline: float = np.inf, clear=None) -> Found:
     """A* over the nodes (i, j): placement poses[i] (poses[0] the start), grasp j < `grasps`;
-    `goal` (P,) marks the goal placements, valid(i, j) says whether the node is in the graph. The
-    object path length of a transfer is its displacement plus `radius` x its rotation angle."""
+    `goal` (P,) marks the goal placements, valid(i, j) says whether the node is in the graph, and
+    clear(i) -> (grasps,) bool, if given, a cheap necessary condition of it. The object path
+    length of a transfer is its displacement plus `radius` x its rotation angle."""
     P = len(poses)
     t, R = poses[:, :3, 3], poses[:, :3, :3]
     cos = (np.einsum("aij,bij->ab", R, R) - 1) / 2
     dist = np.linalg.norm(t[:, None] - t[None], axis=2) + radius * np.arccos(np.clip(cos, -1, 1))
     goals = np.flatnonzero(goal)
     h_len = np.linalg.norm(t[:, None] - t[goals][None], axis=2).min(1) * ~goal
-    h_moves = (~goal).astype(int)
     counts = Counts(placements=P, grasps=grasps)
     nodes = {}
 
@@ -123,8 +125,26 @@ def search(poses: np.ndarray, goal: np.ndarray, grasps: int, valid, radius: floa
         if not any(check(i, j) for i in ends for j in range(grasps)):
             return Found(None, f"no grasp of the {grasps} holds the object {where}", counts)
     at_goal = {j for (i, j), ok in nodes.items() if ok and goal[i]}
+    holds = {}                         # grasp -> valid at some goal (asked when a regrasp is tried)
+
+    def at_a_goal(g):
+        if g not in holds:
+            holds[g] = g in at_goal or any(check(i, g) for i in goals)
+        return holds[g]
+
+    last_stop = {}                     # placement -> a grasp a goal takes passes clear() there
+
+    def more_after_transfer(k):
+        """Transfers still needed at least once at placement k: 0 at a goal, 1 if a grasp that a
+        goal takes could hold it there, else 2."""
+        if goal[k]:
+            return 0
+        if k not in last_stop:
+            ok = np.ones(grasps, bool) if clear is None else clear(k)
+            last_stop[k] = any(ok[g] and at_a_goal(g) for g in range(grasps))
+        return 1 if last_stop[k] else 2
     tie = itertools.count()
-    heap = [(h_moves[0], h_len[0], j not in at_goal, -next(tie), 0, 0.0, 0, j, False, None) for j in range(grasps)]
+    heap = [(1, h_len[0], j not in at_goal, -next(tie), 0, 0.0, 0, j, False, None) for j in range(grasps)]
     heapq.heapify(heap)
     done = {}
     while heap:
@@ -140,13 +160,16 @@ def search(poses: np.ndarray, goal: np.ndarray, grasps: int, valid, radius: floa
             if moves:
                 return Found(_path(done, state), "", counts)
         children = [(k, j, False, moves + 1, length + dist[i, k]) for k in range(1, P) if k != i]
-        if not regrasped and i and not goal[i]:
-            children += [(i, g, True, moves, length) for g in range(grasps) if g != j]
+        if not regrasped and i and not goal[i]:   # regrasps: the grasps that hold it at a goal first
+            children += [(i, g, True, moves, length) for g in range(grasps) if g != j and at_a_goal(g)]
+            children += [(i, g, True, moves, length) for g in range(grasps) if g != j and not at_a_goal(g)]
         for k, g, rg, m, L in children:
             if nodes.get((k, g)) is False or (k, g, rg) in done:
                 continue
             counts.edges += 1
-            heapq.heappush(heap, (m + h_moves[k], L + h_len[k], g not in at_goal, -next(tie), m, L, k, g, rg, state))
+            first = holds.get(g, g in at_goal)
+            more = (1 + (not first)) if rg else more_after_transfer(k)   # a regrasp to a grasp no goal takes: 2
+            heapq.heappush(heap, (m + more, L + h_len[k], not first, -next(tie), m, L, k, g, rg, state))
     return Found(None, "the graph holds no path", counts)
 
 
@@ -216,12 +239,28 @@ class Graph:
     def node(self, place: Place, j: int) -> Node | None:
         key = (place.key, j)
         if key not in self.nodes:
-            if place.key not in self.clear:
-                frames = place.pose @ self.frames
-                self.clear[place.key] = self.hand.obstacle_states(
-                    frames, np.array([g.fingers for g in self.grasps])) != COLLIDES
-            self.nodes[key] = self._check(place, j) if self.clear[place.key][j] else None
+            self.nodes[key] = self._check(place, j) if self.clear_at(place)[j] else None
         return self.nodes[key]
+
+    def clear_at(self, place: Place) -> np.ndarray:
+        if place.key not in self.clear:
+            self.clear[place.key] = self._clear(place.pose)
+        return self.clear[place.key]
+
+    def _clear(self, pose: np.ndarray) -> np.ndarray:
+        """(G,) per grasp, once per placement: the object there (RELEASE_HEIGHT above its rest, as
+        CT_op holds it) is free of the obstacles (coal), and the hand at the grasp is not in one (the
+        planner's vectorised test)."""
+        import coal
+
+        lifted = pose.copy()
+        lifted[2, 3] += RELEASE_HEIGHT
+        tf = collision.transform(lifted)
+        if any(coal.collide(self.model.bvh, tf, g, collision.transform(p), coal.CollisionRequest(),
+                            coal.CollisionResult()) for _, g, _, p in self.geoms):
+            return np.zeros(len(self.grasps), bool)
+        fingers = np.array([g.fingers for g in self.grasps])
+        return self.hand.obstacle_states(pose @ self.frames, fingers) != COLLIDES
 
     def _check(self, place: Place, j: int) -> Node | None:
         """CT_op at the placement, then the same base grasping the object at rest."""
@@ -297,7 +336,7 @@ def plan(graph: Graph, start: np.ndarray, supports: dict, target: np.ndarray | N
     checked = graph.checked
     found = search(np.array([p.pose for p in places]), goal, len(graph.grasps),
                    lambda i, j: graph.node(places[i], j) is not None, model.inertia.radius,
-                   t0 + (time_budget or BUDGET))
+                   t0 + (time_budget or BUDGET), lambda i: graph.clear_at(places[i]))
     counts = found.counts
     counts.checked, counts.seconds = graph.checked - checked, time.perf_counter() - t0
     if found.path is None:
