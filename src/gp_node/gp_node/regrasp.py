@@ -150,9 +150,15 @@ def search(poses: np.ndarray, goal: np.ndarray, grasps: int, valid, radius: floa
     while heap:
         if time.perf_counter() > deadline:
             return Found(None, "the time budget ran out", counts)
-        _, _, _, _, moves, length, i, j, regrasped, parent = heapq.heappop(heap)
+        f, fl, pref, _, moves, length, i, j, regrasped, parent = heapq.heappop(heap)
         state = (i, j, regrasped)
-        if state in done or not check(i, j):
+        if state in done:
+            continue
+        if i and not regrasped and f < moves + more_after_transfer(i):   # the heuristic, refined when popped
+            heapq.heappush(heap, (moves + more_after_transfer(i), fl, pref, -next(tie), moves, length, i, j, False,
+                                  parent))
+            continue
+        if not check(i, j):
             continue
         done[state] = parent
         if goal[i]:
@@ -168,7 +174,7 @@ def search(poses: np.ndarray, goal: np.ndarray, grasps: int, valid, radius: floa
                 continue
             counts.edges += 1
             first = holds.get(g, g in at_goal)
-            more = (1 + (not first)) if rg else more_after_transfer(k)   # a regrasp to a grasp no goal takes: 2
+            more = (1 + (not first)) if rg else (0 if goal[k] else 1)    # a regrasp to a grasp no goal takes: 2
             heapq.heappush(heap, (m + more, L + h_len[k], not first, -next(tie), m, L, k, g, rg, state))
     return Found(None, "the graph holds no path", counts)
 
