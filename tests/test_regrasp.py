@@ -122,9 +122,9 @@ def test_a_cube_has_six_placements_at_a_site_and_grasps_from_every_side(cube_wor
     _, model, _, supports, graph = cube_world
     top, polygon = regrasp.sp.support_top(supports["table"])
     assert top == pytest.approx(0.72)
-    assert len(regrasp.site_places(model, "table", top, polygon, (1.0, 0.0), yaws=(0.0,))) == 6
-    assert len(regrasp.site_places(model, "table", top, polygon, (1.0, 0.0))) == 24
-    assert len(regrasp.site_places(model, "table", top, polygon, (2.0, 0.0))) == 0     # off the table
+    assert len(regrasp.site_places(model, graph.stable, "table", top, polygon, (1.0, 0.0), yaws=(0.0,))) == 6
+    assert len(regrasp.site_places(model, graph.stable, "table", top, polygon, (1.0, 0.0))) == 24
+    assert len(regrasp.site_places(model, graph.stable, "table", top, polygon, (2.0, 0.0))) == 0     # off the table
     approaches = {tuple(np.round(f[:3, 2])) for f in graph.frames}
     assert len(approaches) == 6 and len(graph.frames) == regrasp.SET_SIZE
 

@@ -23,6 +23,7 @@ the steps are executed.
 """
 from __future__ import annotations
 
+import copy
 import hashlib
 import heapq
 import itertools
@@ -187,11 +188,11 @@ def _path(done, state):
     return out[::-1]
 
 
-def site_places(model, support: str, top: float, polygon: np.ndarray, xy, yaws=YAWS) -> list[Place]:
-    """SP_op's stable placements of the object at `xy` on a support, each resting face at `yaws`,
-    those whose footprint lies on the support's top."""
+def site_places(model, stable, support: str, top: float, polygon: np.ndarray, xy, yaws=YAWS) -> list[Place]:
+    """The object's stable placements (SP_op's, `stable`) at `xy` on a support, each resting face
+    at `yaws`, those whose footprint lies on the support's top."""
     out = []
-    for p in sp.stable_placements(model.mesh, model.inertia.center):
+    for p in stable:
         for yaw in yaws:
             pose = sp.placement_pose(model.mesh, p, top, xy, yaw)
             hull = model.mesh.convex_hull.vertices @ pose[:3, :3].T + pose[:3, 3]
@@ -230,6 +231,7 @@ class Graph:
         self.robot, self.model, self.seed = robot, model, seed
         found, _ = plan_grasps(robot, model, np.eye(4), free_hand=True, collect=10 * set_size, seed=seed)
         self.grasps = spread(found, set_size)
+        self.stable = sp.stable_placements(model.mesh, model.inertia.center)   # SP_op's resting faces
         self.frames = np.array([g.frame for g in self.grasps]).reshape(-1, 4, 4)
         self.fingers = [finger_joints(robot, g.fingers) for g in self.grasps]
         self.hand = HandChecker(robot, [], obstacles)
@@ -241,6 +243,12 @@ class Graph:
         self.nodes = {}                    # (place key, grasp) -> Node | None
         self.start_base = None
         self.checked = 0
+
+    def emptied(self) -> "Graph":
+        """The same object, obstacles and grasp set, no node validated yet (benchmarks)."""
+        other = copy.copy(self)
+        other.held, other.clear, other.nodes, other.checked = {}, {}, {}, 0
+        return other
 
     def node(self, place: Place, j: int) -> Node | None:
         key = (place.key, j)
@@ -327,12 +335,12 @@ def plan(graph: Graph, start: np.ndarray, supports: dict, target: np.ndarray | N
         goals = [Place(np.asarray(target, float), support or support_under(model, target, tops))]
     else:
         top, polygon = tops[support]
-        goals = site_places(model, support, top, polygon, polygon.mean(0) if near is None else near)
+        goals = site_places(model, graph.stable, support, top, polygon, polygon.mean(0) if near is None else near)
     here = Place(np.asarray(start, float), support_under(model, start, tops))
     # intermediate sites: where the object is, at the goal, the centre of every other support
     sites = {p.support: (p.pose @ np.append(model.mesh.center_mass, 1))[:2] for p in (goals[0], here)}
     others = [p for k, (top, polygon) in tops.items()
-              for p in site_places(model, k, top, polygon, sites.get(k, polygon.mean(0)))]
+              for p in site_places(model, graph.stable, k, top, polygon, sites.get(k, polygon.mean(0)))]
     seen = {p.key for p in goals} | {here.key}
     others = [p for p in others if not (p.key in seen or seen.add(p.key))]
     places = [here, *goals, *others]
