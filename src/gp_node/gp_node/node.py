@@ -521,3 +521,71 @@ def main(args=None):
     from genom import main as run
 
     run(component, args)
+
+
+# RG_op (thesis 2.1.7): the manipulation graph of gp_node.regrasp; one block, added to gP's services.
+import dataclasses  # noqa: E402
+
+from imap_interfaces.msg import ManipulationStep  # noqa: E402
+from imap_interfaces.srv import Regrasp  # noqa: E402
+
+from . import regrasp as rg  # noqa: E402
+
+
+def check_regrasp(c):
+    r = c.req
+    _known_end_effector(r.end_effector)
+    if not r.object_id:
+        raise BadInput("no object_id")
+    if r.time_budget < 0:
+        raise BadInput("time_budget must be >= 0")
+    q = r.target.orientation
+    norm = np.linalg.norm([q.x, q.y, q.z, q.w])
+    if norm and abs(norm - 1) > 1e-3:
+        raise BadInput("target orientation is not a unit quaternion")
+    if not norm and not r.support_id:
+        raise BadInput("no goal: give a target pose or a support_id")
+
+
+def regrasp(a):
+    r = a.req
+    objs = world.objects(_objects(a, r.object_id, r.support_id))
+    if r.object_id not in objs:
+        raise GenomError("gp::unknown_object", f"no object {r.object_id!r} (known: {sorted(objs)})")
+    held = objs.pop(r.object_id)
+    supports = {k: o.world_vertices() for k, o in objs.items() if o.msg.support}
+    if r.support_id and r.support_id not in supports:
+        raise GenomError("gp::unknown_support", f"no support {r.support_id!r} (known: {sorted(supports)})")
+    robot = load(r.end_effector or "gripper3")
+    model, _ = _model(a.ids, held.vertices, held.faces)
+    obstacles = [(k, o.vertices, o.faces, o.pose) for k, o in objs.items()]
+    if not hasattr(a.ids, "graphs"):
+        a.ids.graphs = rg.Graphs()
+    graph = a.ids.graphs.get(robot, model, obstacles, r.seed)
+    q = r.target.orientation
+    target = mesh_msg.pose_matrix(r.target) if (q.x or q.y or q.z or q.w) else None
+    near = (r.near.x, r.near.y) if (r.near.x or r.near.y) else None
+    base = _current(a, robot)[robot.base_idx] if a.read("state") is not None else None
+    try:
+        steps, counts = rg.plan(graph, held.pose, supports, target, r.support_id, near, r.time_budget, base)
+    except rg.NoRegrasp as e:
+        _regrasp_counts(a.rep, e.counts)
+        raise GenomError(e.name, e.detail) from None
+    _regrasp_counts(a.rep, counts)
+    a.rep.steps = [ManipulationStep(grasp=grasp_msg(robot, r.object_id, s.grasp, False),
+                                    placement=mesh_msg.matrix_pose(s.place.pose), support_id=s.place.support,
+                                    grasp_configuration=joint_state.to_msg(robot, s.grasp.configuration),
+                                    release_configuration=joint_state.to_msg(robot, s.release),
+                                    release_height=rg.RELEASE_HEIGHT) for s in steps]
+    a.rep.detail = f"{len(steps)} steps ({len(steps) - 1} re-placements): {counts.summary()}"
+    return ETHER
+
+
+def _regrasp_counts(rep, c):
+    rep.placements, rep.grasps, rep.nodes_explored, rep.nodes_valid = c.placements, c.grasps, c.explored, c.valid
+    rep.nodes_checked, rep.edges, rep.seconds = c.checked, c.edges, c.seconds
+
+
+component = dataclasses.replace(component, services=[*component.services, Activity(
+    "regrasp", Regrasp, task="planner", validate=check_regrasp,
+    throws=["unknown_object", "unknown_support", "no_regrasp"], codels={"start": regrasp})])

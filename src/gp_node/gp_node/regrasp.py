@@ -281,8 +281,7 @@ class Graph:
         self.checked += 1
         r = self.robot
         if j not in self.held:
-            v, f = self.model.mesh.vertices, self.model.mesh.faces
-            scene = Scene(r, self.geoms, attached=("object", v, f, np.linalg.inv(self.frames[j])))
+            scene = Scene(r, self.geoms, attached=("object", self.model.bvh, None, np.linalg.inv(self.frames[j])))
             self.held[j] = scene, scene.data()
         scene, data = self.held[j]
         q, _ = placing_configuration(r, scene, self.frames[j], place.pose, self.fingers[j], seed=self.seed,

@@ -19,7 +19,8 @@ class Scene:
     def __init__(self, robot, obstacles=(), skip=None, attached=None):
         """obstacles: (name, vertices, faces, 4x4 pose; a convex mesh is a solid), or (name, coal geometry, None, pose) for a
         geometry built already; skip: {name: robot joint names whose geometries never count
-        against that obstacle}; attached: (name, vertices, faces, 4x4 pose in the tool frame)."""
+        against that obstacle}; attached: (name, vertices, faces, 4x4 pose in the tool frame), or
+        (name, coal geometry, None, pose)."""
         self.robot = robot
         self.geom = robot.geom.copy()
         robot_ids = list(range(len(robot.geom.geometryObjects)))
@@ -31,7 +32,7 @@ class Scene:
             frame = robot.model.frames[robot.tool_frame]
             placement = frame.placement * pin.SE3(np.asarray(in_tool, float))
             obj = pin.GeometryObject(f"held:{name}", frame.parentJoint, robot.tool_frame, placement,
-                                     collision.mesh_bvh(v, f))
+                                     v if f is None else collision.mesh_bvh(v, f))
             self.attached_id = self.geom.addGeometryObject(obj)
             hand = {robot.model.getJointId(j) for j in robot.finger_names + ("j6",)}
             for rid in robot_ids:
