@@ -335,6 +335,8 @@ def plan(graph: Graph, start: np.ndarray, supports: dict, target: np.ndarray | N
     else:
         top, polygon = tops[support]
         goals = site_places(model, graph.stable, support, top, polygon, polygon.mean(0) if near is None else near)
+    if not goals:
+        raise NoRegrasp(f"no stable placement of the object fits on {support} there", Counts(grasps=len(graph.grasps)))
     here = Place(np.asarray(start, float), support_under(model, start, tops))
     # intermediate sites: where the object is, at the goal, the centre of every other support
     sites = {p.support: (p.pose @ np.append(model.mesh.center_mass, 1))[:2] for p in (goals[0], here)}
