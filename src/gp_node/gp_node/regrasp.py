@@ -363,5 +363,3 @@ def plan(graph: Graph, start: np.ndarray, supports: dict, target: np.ndarray | N
             steps.append(Step(graph.grasp_at(j, places[i].pose, pick), places[k], graph.node(places[k], j).release))
     return steps, counts
 
-
-__all__ = ["BUDGET", "Graph", "Graphs", "NoRegrasp", "Place", "RELEASE_HEIGHT", "plan", "search", "site_places"]
