@@ -85,6 +85,7 @@ def test_bad_regrasp_requests_are_refused(regrasp_graph, client):
     cases = [(dict(object_id="ghost", target=STANDING), "gp::unknown_object"),
              (dict(object_id="box", support_id="sofa"), "gp::unknown_support"),
              (dict(object_id="box"), "genom::bad_input"),                              # no goal
+             (dict(object_id="box", target=pose_msg((0.0, 0.0, 0.1), (0, 0, 0))), "genom::bad_input"),  # on no support
              (dict(object_id="box", target=Pose(orientation=Quaternion(x=0.5, w=0.5))), "genom::bad_input"),
              (dict(object_id="box", target=STANDING, end_effector="claw"), "genom::bad_input")]
     for fields, exception in cases:

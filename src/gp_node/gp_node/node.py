@@ -539,11 +539,10 @@ def check_regrasp(c):
         raise BadInput("no object_id")
     if r.time_budget < 0:
         raise BadInput("time_budget must be >= 0")
-    q = r.target.orientation
-    norm = np.linalg.norm([q.x, q.y, q.z, q.w])
-    if norm and abs(norm - 1) > 1e-3:
+    q, p = r.target.orientation, r.target.position
+    if abs(np.linalg.norm([q.x, q.y, q.z, q.w]) - 1) > 1e-3:
         raise BadInput("target orientation is not a unit quaternion")
-    if not norm and not r.support_id:
+    if not (p.x or p.y or p.z) and not r.support_id:
         raise BadInput("no goal: give a target pose or a support_id")
 
 
@@ -562,8 +561,8 @@ def regrasp(a):
     if not hasattr(a.ids, "graphs"):
         a.ids.graphs = rg.Graphs()
     graph = a.ids.graphs.get(robot, model, obstacles, r.seed)
-    q = r.target.orientation
-    target = mesh_msg.pose_matrix(r.target) if (q.x or q.y or q.z or q.w) else None
+    p = r.target.position
+    target = mesh_msg.pose_matrix(r.target) if (p.x or p.y or p.z) else None
     near = (r.near.x, r.near.y) if (r.near.x or r.near.y) else None
     base = _current(a, robot)[robot.base_idx] if a.read("state") is not None else None
     try:
@@ -571,6 +570,8 @@ def regrasp(a):
     except rg.NoRegrasp as e:
         _regrasp_counts(a.rep, e.counts)
         raise GenomError(e.name, e.detail) from None
+    except ValueError as e:
+        raise BadInput(str(e)) from None
     _regrasp_counts(a.rep, counts)
     a.rep.steps = [ManipulationStep(grasp=grasp_msg(robot, r.object_id, s.grasp, False),
                                     placement=mesh_msg.matrix_pose(s.place.pose), support_id=s.place.support,

@@ -332,6 +332,8 @@ def plan(graph: Graph, start: np.ndarray, supports: dict, target: np.ndarray | N
     tops = {k: sp.support_top(v) for k, v in supports.items()}
     if target is not None:
         goals = [Place(np.asarray(target, float), support or support_under(model, target, tops))]
+        if not goals[0].support:
+            raise ValueError("the target pose does not rest on a support surface")
     else:
         top, polygon = tops[support]
         goals = site_places(model, graph.stable, support, top, polygon, polygon.mean(0) if near is None else near)
