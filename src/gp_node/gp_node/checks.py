@@ -1,6 +1,8 @@
 """gP's request checks (validators: a refused request changes nothing, genom::bad_input)."""
 from __future__ import annotations
 
+import numpy as np
+
 from genom import BadInput, GenomError
 from imap_robots import params as P
 
@@ -57,3 +59,17 @@ def check_double(c):
     if r.friction < 0:
         raise BadInput("friction must be >= 0")
     object_given(r)
+
+
+def check_regrasp(c):
+    r = c.req
+    known_end_effector(r.end_effector)
+    if not r.object_id:
+        raise BadInput("no object_id")
+    if r.time_budget < 0:
+        raise BadInput("time_budget must be >= 0")
+    q, p = r.target.orientation, r.target.position
+    if abs(np.linalg.norm([q.x, q.y, q.z, q.w]) - 1) > 1e-3:
+        raise BadInput("target orientation is not a unit quaternion")
+    if not (p.x or p.y or p.z) and not r.support_id:
+        raise BadInput("no goal: give a target pose or a support_id")

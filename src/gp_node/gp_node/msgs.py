@@ -42,3 +42,20 @@ def placement_msgs(object_id, support_id, placed) -> list[Placement]:
 
 def meshes_msg(parts) -> list:
     return [convert.mesh_msg(p.vertices, p.faces) for p in parts]
+
+
+def step_msgs(robot, object_id, steps) -> list:
+    """RG_op's steps: each pick grasp (whole robot), where the object is put, the two configurations."""
+    from imap_interfaces.msg import ManipulationStep
+
+    from .regrasp import RELEASE_HEIGHT
+    return [ManipulationStep(grasp=grasp_msg(robot, object_id, s.grasp, False), placement=convert.pose_msg(s.place.pose),
+                             support_id=s.place.support,
+                             grasp_configuration=convert.joint_state(robot, s.grasp.configuration),
+                             release_configuration=convert.joint_state(robot, s.release),
+                             release_height=RELEASE_HEIGHT) for s in steps]
+
+
+def regrasp_counts(rep, c) -> None:
+    rep.placements, rep.grasps, rep.nodes_explored, rep.nodes_valid = c.placements, c.grasps, c.explored, c.valid
+    rep.nodes_checked, rep.edges, rep.seconds = c.checked, c.edges, c.seconds

@@ -23,17 +23,17 @@ from trajectory_msgs.msg import JointTrajectory
 from genom import ETHER, Activity, BadInput, Component, GenomError, Input, Pause, Poster, Task, convert
 from imap_interfaces.msg import Grasp, ObjectModel as ObjectModelMsg, Objects
 from imap_interfaces.srv import (CheckCompatibility, Decompose, PlanDoubleGrasp, PlanGrasp, PlanGraspSet, PlanPath,
-                                 StablePlacements)
+                                 Regrasp, StablePlacements)
 from imap_core.errors import NamedError
 from imap_core.friction import DEFAULT_FRICTION
 from imap_robots import fingertip_placement, joint_state, load
 from imap_robots.scene import Scene
 
-from . import decomposition, motions, path_planning, placements
-from .checks import check, check_decompose, check_double, check_path, object_given
+from . import decomposition, motions, path_planning, placements, regrasp as rg
+from .checks import check, check_decompose, check_double, check_path, check_regrasp, object_given
 from .compatibility import placing_configuration
 from .double_grasp import plan_double, too_small
-from .msgs import counts_msg, grasp_msg, meshes_msg, path_msg, placement_msgs
+from .msgs import counts_msg, grasp_msg, meshes_msg, path_msg, placement_msgs, regrasp_counts, step_msgs
 from .nonconvex import plan_by_parts
 from .planner import with_linf
 from .world import WorldModel
@@ -43,7 +43,7 @@ WORLD_WAIT = 5.0   # s a request waits for ObjMod's poster to hold the objects i
 
 
 def init(m):
-    return SimpleNamespace(world=WorldModel())
+    return SimpleNamespace(world=WorldModel(), graphs=rg.Graphs())
 
 
 def named(codel):
@@ -281,6 +281,36 @@ def plan_double_grasp(a):
     return ETHER
 
 
+@named
+def regrasp(a):
+    """RG_op (thesis 2.1.7): the manipulation graph of gp_node.regrasp, from where the object rests."""
+    r = a.req
+    objs = a.ids.world.update(a.read("objects"))
+    _known(objs, r.object_id)
+    held = objs.pop(r.object_id)
+    supports = {k: o.world_vertices() for k, o in objs.items() if o.msg.support}
+    if r.support_id and r.support_id not in supports:
+        raise GenomError("gp::unknown_support", f"no support {r.support_id!r} (known: {sorted(supports)})")
+    robot = load(r.end_effector or "gripper3")
+    model, _ = a.ids.world.model(held)
+    graph = a.ids.graphs.get(robot, model, [o.obstacle() for o in objs.values()], r.seed)
+    p = r.target.position
+    target = convert.pose_matrix(r.target) if (p.x or p.y or p.z) else None
+    near = (r.near.x, r.near.y) if (r.near.x or r.near.y) else None
+    try:
+        steps, counts = rg.plan(graph, held.pose, supports, target, r.support_id, near, r.time_budget,
+                                _base(a, robot))
+    except rg.NoRegrasp as e:
+        regrasp_counts(a.rep, e.counts)
+        raise GenomError(e.name, e.detail) from None
+    except ValueError as e:
+        raise BadInput(str(e)) from None
+    regrasp_counts(a.rep, counts)
+    a.rep.steps = step_msgs(robot, r.object_id, steps)
+    a.rep.detail = f"{len(steps)} steps ({len(steps) - 1} re-placements): {counts.summary()}"
+    return ETHER
+
+
 def _codels(plan, *fields):
     return {"start": waiting(*fields), "plan": plan}
 
@@ -319,6 +349,9 @@ component = Component(
         Activity("decompose", Decompose, task="planner", validate=check_decompose,
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_partition", "timeout"],
                  codels=_codels(decompose, "object_id")),
+        Activity("regrasp", Regrasp, task="planner", validate=check_regrasp,
+                 throws=["unknown_object", "unknown_support", "no_regrasp"],
+                 codels=_codels(regrasp, "object_id", "support_id")),
     ],
 )
 
@@ -327,3 +360,4 @@ def main(args=None):
     from genom import main as run
 
     run(component, args)
+
