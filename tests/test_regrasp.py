@@ -104,7 +104,7 @@ def test_the_time_budget_is_kept():
 # the real thing: a 6 cm cube on a table, the gripper on the whole robot ------------------------------
 @pytest.fixture(scope="module")
 def cube_world():
-    from gp_node.mesh_check import checked_mesh
+    from imap_core.mesh_check import checked_mesh
     from gp_node.planner import ObjectModel
     from imap_robots import load
 

@@ -12,7 +12,8 @@ from dense_check import Independent
 from helpers import Graph
 from imap_interfaces.msg import Objects
 from imap_interfaces.srv import Regrasp
-from imap_robots import joint_state, load, mesh_msg
+from genom import convert
+from imap_robots import load
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -40,36 +41,36 @@ def objects(client):
 def test_the_box_is_put_down_once_and_grasped_again_to_stand_in_the_cubby(regrasp_graph, client):
     robot = load("gripper3")
     world = objects(client)
-    start = mesh_msg.pose_matrix(world["box"].pose)
+    start = convert.pose_matrix(world["box"].pose)
     reply = client.call(Regrasp, "/gp/regrasp", object_id="box", target=STANDING, seed=0, time_budget=200.0,
                         timeout=300)
     assert reply.success, (reply.exception, reply.detail)
     assert len(reply.steps) == 2                                   # exactly one intermediate placement
     assert reply.placements * reply.grasps > reply.nodes_explored >= reply.nodes_valid >= 4 and reply.edges
-    np.testing.assert_allclose(mesh_msg.pose_matrix(reply.steps[-1].placement), mesh_msg.pose_matrix(STANDING),
+    np.testing.assert_allclose(convert.pose_matrix(reply.steps[-1].placement), convert.pose_matrix(STANDING),
                                atol=1e-6)
-    fixed = [(o.id, *mesh_msg.to_arrays(o.mesh), mesh_msg.pose_matrix(o.pose)) for o in world.values() if o.fixed]
-    v, f = mesh_msg.to_arrays(world["box"].mesh)
+    fixed = [(o.id, *convert.mesh_arrays(o.mesh), convert.pose_matrix(o.pose)) for o in world.values() if o.fixed]
+    v, f = convert.mesh_arrays(world["box"].mesh)
     picked_at, grasps = start, []
     for step in reply.steps:
         assert step.support_id == "table" and step.release_height > 0
-        frame = mesh_msg.pose_matrix(step.grasp.grasp_frame)
+        frame = convert.pose_matrix(step.grasp.grasp_frame)
         in_object = np.linalg.inv(picked_at) @ frame                 # the grasp in the object frame
-        grasp_q = joint_state.from_msg(robot, step.grasp_configuration)
-        release_q = joint_state.from_msg(robot, step.release_configuration)
+        grasp_q = convert.configuration(robot, step.grasp_configuration)
+        release_q = convert.configuration(robot, step.release_configuration)
         np.testing.assert_allclose(robot.frame_pose(grasp_q), picked_at @ in_object, atol=1e-3)
-        placed = mesh_msg.pose_matrix(step.placement)
+        placed = convert.pose_matrix(step.placement)
         placed[2, 3] += step.release_height
         np.testing.assert_allclose(robot.frame_pose(release_q), placed @ in_object, atol=1e-3)
         assert not Independent(robot, fixed).collisions(grasp_q)
         assert not Independent(robot, fixed, ("box", v, f, np.linalg.inv(in_object))).collisions(release_q)
         grasps.append(in_object)
-        picked_at = mesh_msg.pose_matrix(step.placement)
+        picked_at = convert.pose_matrix(step.placement)
     # the second grasp comes from the front (the tool's Z along +x in the cubby), the first cannot
-    assert (mesh_msg.pose_matrix(STANDING) @ grasps[1])[:3, 2] @ (1, 0, 0) > 0.9
+    assert (convert.pose_matrix(STANDING) @ grasps[1])[:3, 2] @ (1, 0, 0) > 0.9
     assert (start @ grasps[1])[2, 2] > 0.5                          # ...it came from below at the start
     assert not np.allclose(grasps[0], grasps[1], atol=1e-6)
-    np.testing.assert_allclose(mesh_msg.pose_matrix(objects(client)["box"].pose), start, atol=1e-9)  # RG_op plans only
+    np.testing.assert_allclose(convert.pose_matrix(objects(client)["box"].pose), start, atol=1e-9)  # RG_op plans only
 
 
 def test_no_regrasp_path_is_refused_and_the_box_stays(regrasp_graph, client):
