@@ -8,6 +8,7 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>genom</exec_depend>
   <exec_depend>imap_interfaces</exec_depend>
+  <exec_depend>imap_core</exec_depend>
   <exec_depend>imap_robots</exec_depend>
   <export><build_type>ament_python</build_type></export>
 </package>

@@ -29,6 +29,7 @@ from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityP
                        qos_profile_services_default)
 from rclpy.service_introspection import ServiceIntrospectionState
 
+from imap_core.errors import NamedError
 from imap_interfaces.msg import GenomState
 from imap_interfaces.srv import AbortActivity, Kill
 
@@ -147,9 +148,10 @@ class Module(Builtins):
         return rep
 
     def _failure(self, service, error: Exception) -> tuple[str, str]:
-        """(exception, detail) a request of `service` ends with after `error`: a GenomError it
-        declares, else genom::internal_error naming what was raised (and logged)."""
-        if isinstance(error, GenomError):
+        """(exception, detail) a request of `service` ends with after `error`: a GenomError (or the
+        plain functions' imap_core NamedError) it declares, else genom::internal_error naming what
+        was raised (and logged)."""
+        if isinstance(error, (GenomError, NamedError)):
             if declares(self.component.name, service, error.name):
                 return error.name, error.detail
             name = qualified(self.component.name, error.name)

@@ -7,12 +7,11 @@ SP_op, check_compatibility CT_op, decompose OD_op, plan_double_grasp IGP_op.
 Each activity waits (Pause) until ObjMod's poster holds the objects its request names, then its
 codel converts the request to arrays (the world model: world.py), makes one call of a plain
 function (planner, motions, placements, compatibility, decomposition) and converts the result
-to the reply (msgs.py). The plain functions raise imap_core's NamedError: `named` turns it into
-the request's exception, in this one place.
+to the reply (msgs.py). The plain functions raise imap_core's NamedError: the kit replies with it as
+it does with a GenomError (a name the request `throws`).
 """
 from __future__ import annotations
 
-import functools
 import time
 from types import SimpleNamespace
 
@@ -24,7 +23,6 @@ from genom import ETHER, Activity, BadInput, Component, GenomError, Input, Pause
 from imap_interfaces.msg import Grasp, ObjectModel as ObjectModelMsg, Objects
 from imap_interfaces.srv import (CheckCompatibility, Decompose, PlanDoubleGrasp, PlanGrasp, PlanGraspSet, PlanPath,
                                  Regrasp, StablePlacements)
-from imap_core.errors import NamedError
 from imap_core.friction import DEFAULT_FRICTION
 from imap_robots import fingertip_placement, joint_state, load
 from imap_robots.scene import Scene
@@ -45,16 +43,6 @@ WORLD_WAIT = 5.0   # s a request waits for ObjMod's poster to hold the objects i
 def init(m):
     return SimpleNamespace(world=WorldModel(), graphs=rg.Graphs())
 
-
-def named(codel):
-    """The plain functions' NamedError becomes the request's exception."""
-    @functools.wraps(codel)
-    def run(a):
-        try:
-            return codel(a)
-        except NamedError as e:
-            raise GenomError(e.name, e.detail) from None
-    return run
 
 
 def waiting(*fields):
@@ -139,7 +127,6 @@ def _search(a, collect):
     return robot, model, pose, objs, grasps, mu
 
 
-@named
 def plan_grasp(a):
     robot, model, pose, objs, grasps, mu = _search(a, a.req.max_grasps or SET_SIZE)
     best = grasps[0]
@@ -161,7 +148,6 @@ def plan_grasp(a):
     return ETHER
 
 
-@named
 def plan_grasp_set(a):
     robot, model, pose, objs, grasps, mu = _search(a, a.req.max_grasps or SET_SIZE)
     a.rep.grasps = [grasp_msg(robot, a.req.object_id, g, a.req.free_hand) for g in grasps]
@@ -169,7 +155,6 @@ def plan_grasp_set(a):
     return ETHER
 
 
-@named
 def plan_path(a):
     r = a.req
     robot = load(r.end_effector or "gripper3")
@@ -201,7 +186,6 @@ def plan_path(a):
     return ETHER
 
 
-@named
 def stable_placements(a):
     r = a.req
     object_given(r)
@@ -224,7 +208,6 @@ def stable_placements(a):
     return ETHER
 
 
-@named
 def check_compatibility(a):
     r = a.req
     robot = load(r.grasp.end_effector or "gripper3")
@@ -248,7 +231,6 @@ def check_compatibility(a):
     return ETHER
 
 
-@named
 def decompose(a):
     t0 = time.perf_counter()
     r = a.req
@@ -260,7 +242,6 @@ def decompose(a):
     return ETHER
 
 
-@named
 def plan_double_grasp(a):
     r = a.req
     model, _, pose = _target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh, r.pose)
@@ -281,7 +262,6 @@ def plan_double_grasp(a):
     return ETHER
 
 
-@named
 def regrasp(a):
     """RG_op (thesis 2.1.7): the manipulation graph of gp_node.regrasp, from where the object rests."""
     r = a.req

@@ -18,7 +18,8 @@ from trajectory_msgs.msg import JointTrajectory
 from imap_interfaces.msg import Grasp, Objects
 from imap_interfaces.srv import (Attach, CheckCompatibility, Close, Detach, Open, PlanGraspSet, PlanPath,
                                  StablePlacements, Stop, TrackPath)
-from genom.convert import pose_matrix, pose_msg as matrix_pose
+from genom.convert import pose_matrix, pose_msg as matrix_pose, quaternion
+from imap_core.poses import quaternion_angle
 
 from .stages import Row
 
@@ -74,8 +75,7 @@ def _yaw(pose) -> float:
 
 def _turn(p, q) -> float:
     """The rotation angle between two poses' orientations."""
-    a, b = p.orientation, q.orientation
-    return 2 * np.arccos(min(1.0, abs(a.x * b.x + a.y * b.y + a.z * b.z + a.w * b.w)))
+    return quaternion_angle(quaternion(p), quaternion(q))
 
 
 def _arm_and_base(config: JointState) -> JointState:

@@ -32,16 +32,6 @@ from .world import World
 MESH_ERRORS = ["unreadable_mesh", "empty_mesh", "no_volume", "not_watertight", "too_large"]
 
 
-def refusing(codel):
-    """ObjMod's plain errors become the request's exception."""
-    @functools.wraps(codel)
-    def run(c):
-        try:
-            return codel(c)
-        except ObjmodError as e:
-            raise GenomError(e.name, e.detail) from None
-    return run
-
 
 def _path(path: str) -> str:
     """A relative path from the working directory, else from the project root (IMAP_ROOT)."""
@@ -154,7 +144,6 @@ def _not_furniture(world: World, id: str, doing: str) -> None:
                           "(load another scene to change the furniture)")
 
 
-@refusing
 def load_object(c):
     r = c.req
     library = r.source.startswith(("ycb:", "box:"))
@@ -172,7 +161,6 @@ def load_object(c):
     publish(c)
 
 
-@refusing
 def load_scene(c):
     if c.req.path:
         scene, models = _scene_models(c.req.path, c.ids.limits)
@@ -186,7 +174,6 @@ def load_scene(c):
     publish(c)
 
 
-@refusing
 def set_object_pose(c):
     with c.ids.lock:
         _not_furniture(c.ids.world, c.req.id, "moved")
@@ -194,7 +181,6 @@ def set_object_pose(c):
     publish(c)
 
 
-@refusing
 def attach(c):
     state = c.read("state")
     with c.ids.lock:
@@ -202,7 +188,6 @@ def attach(c):
     c.rep.object_in_tool = convert.pose_msg(offset)
 
 
-@refusing
 def detach(c):
     state = c.read("state")
     with c.ids.lock:
