@@ -64,8 +64,9 @@ def test_plan_grasp_set_is_ranked(gp_graph, client):
     reply = client.call(PlanGraspSet, "/gp/plan_grasp_set", mesh=convert.mesh_msg(box.vertices, box.faces),
                         free_hand=True, max_grasps=10, timeout=60)
     assert reply.success, reply.detail
-    qualities = [g.quality for g in reply.grasps]
-    assert len(qualities) == 10 and qualities == sorted(qualities, reverse=True)
+    ranking = [g.quality_robust for g in reply.grasps]   # ranked by the robust quality (plain L1 kept)
+    assert len(ranking) == 10 and ranking == sorted(ranking, reverse=True)
+    assert all(g.quality > 0 and g.quality_robust > 0 for g in reply.grasps)
     assert all(len(g.configuration.name) == 0 for g in reply.grasps)   # free hand: no robot
 
 

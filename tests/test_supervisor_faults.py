@@ -63,7 +63,7 @@ def _wait_for(states, task, state, timeout=120):
     assert state in states, (states, task.done() and task.result())
 
 
-def test_qarm_killed_during_the_approach_ends_the_task_with_module_lost_and_new_tasks_are_accepted(
+def test_qarm_killed_during_the_approach_ends_the_task_with_module_lost_and_the_next_task_succeeds(
         client, tmp_path):
     from imap_interfaces.srv import PickAndPlace
 
@@ -83,10 +83,15 @@ def test_qarm_killed_during_the_approach_ends_the_task_with_module_lost_and_new_
         assert "qarm" in reply.detail
         assert [c.state for c in reply.calls][-2:] == ["approach", "halt"]   # halting a dead qarm fails too
         assert states[-1] == "imap::module_lost"
-        again = client.call(PickAndPlace, "/imap/pick_and_place", timeout=120, object_id="soup_can",
+        dead = _pid(robot, "qarm")   # `imap up` restarts qarm (respawn), where the robot was
+        deadline = time.monotonic() + 120
+        while not [p for n, p in re.findall(r"/(\w+) \(pid (\d+)", "".join(robot.lines)) if int(p) != dead]:
+            assert time.monotonic() < deadline, "".join(robot.lines)
+            time.sleep(0.05)
+        again = client.call(PickAndPlace, "/imap/pick_and_place", timeout=300, object_id="soup_can",
                             support_id="kitchen_table", target=_pose(0.0, 1.75, 0.72), seed=1)
         assert again.exception != "genom::busy"
-        assert not again.success and again.exception == "imap::module_lost" and "qarm" in again.detail
+        assert again.success, (again.exception, again.detail)   # the next task succeeds
         with client.lock:
             client.node.destroy_subscription(sub)
 

@@ -12,7 +12,7 @@ from sensor_msgs.msg import JointState
 from helpers import Graph
 from imap_cli.up import load_graph
 from imap_interfaces.srv import Goto
-from imap_robots import joint_state
+from genom import convert
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -61,7 +61,7 @@ def test_a_killed_qarm_is_restarted_where_the_robot_was_and_the_graph_runs_on(cl
         os.kill(before["qarm"], signal.SIGKILL)
         wait_for(lambda: pids(graph).get("qarm", before["qarm"]) != before["qarm"])
         state = client.latest(JointState, "/qarm/state", timeout=60,
-                              where=lambda m: joint_state.seconds(m.header.stamp) > killed)
+                              where=lambda m: convert.seconds(m.header.stamp) > killed)
         np.testing.assert_allclose(state.position, last, atol=1e-6)   # no teleport
         reply = client.call(Goto, "/qarm/goto", timeout=60,
                             target=JointState(name=["j1"], position=[0.0]))

@@ -122,7 +122,8 @@ def run(args) -> int:
 
     d = _distance(rep.final_pose, rep.target_pose)
     ang = quaternion_angle(quaternion(rep.final_pose), quaternion(rep.target_pose))
-    ok = rep.success and d <= POS_TOL and ang <= ANGLE_TOL and all(c.flag for c in rep.calls if c.name != "choose")
+    last = {c.state: c.flag for c in rep.calls}   # a grasp refused on the way (-> next_grasp) is the machine's
+    ok = rep.success and d <= POS_TOL and ang <= ANGLE_TOL and all(last.values())   # branch: the last call counts
     wall = time.monotonic() - t0
     p = rep.final_pose.position
     print(f"task: {'done' if rep.success else rep.exception + ': ' + rep.detail} in {task:.1f} s "

@@ -29,8 +29,8 @@ from .graph import cli_node
 IGNORED = ("/rosout", "/parameter_events")
 DISCOVERY_PERIOD = 0.5  # s between looks for new topics
 DEPTH = 1000            # messages a subscription queues while the recorder writes
-QUIET = 0.5             # s without a message after the stop: the subscriptions are drained
-DRAIN_MAX = 20.0        # s at most of draining after the stop
+QUIET = 0.5             # s without a message sent before the stop: the subscriptions are drained
+DRAIN_MAX = 10.0        # s at most of draining after the stop (a graph that goes on publishing)
 
 
 def subscription_qos(infos) -> QoSProfile:
@@ -70,6 +70,7 @@ class Recorder:
         self.node, self.bag, self.wanted = node, bag, wanted
         self.gaps = Gaps()
         self.last_message = time.monotonic()
+        self.stopped_ns = 0   # wall-clock ns of the stop (0: recording)
 
     def discover(self) -> list[str]:
         """Subscribe to the topics not recorded yet; the new ones."""
@@ -95,12 +96,16 @@ class Recorder:
 
     def on_message(self, topic: str, data: bytes, info) -> None:
         now = time.time_ns()
-        self.last_message = time.monotonic()
+        sent = int(info.get("source_timestamp") or 0)
+        if not self.stopped_ns or sent <= self.stopped_ns:   # periodic posters sent after the stop
+            self.last_message = time.monotonic()             # do not keep the drain going
         self.gaps.see(topic, int(info.get("publication_sequence_number") or 0))
-        self.bag.write(topic, data, now, int(info.get("source_timestamp") or 0) or None)
+        self.bag.write(topic, data, now, sent or None)
 
     def drain(self, executor) -> None:
-        """After the stop: take messages until none came for QUIET s (at most DRAIN_MAX s)."""
+        """After the stop: take messages until none sent before the stop came for QUIET s (at
+        most DRAIN_MAX s)."""
+        self.stopped_ns = time.time_ns()
         end = time.monotonic() + DRAIN_MAX
         self.last_message = time.monotonic()
         while time.monotonic() < end and time.monotonic() - self.last_message < QUIET:
