@@ -76,7 +76,15 @@ def run(a, s, watch) -> str | Pause:
             watch.cancel(a, call)
             return give_up(a, s, row, "imap::timeout", f"{row.request} gave no reply: {late}", seconds)
         return Pause("step")
-    reply, s.call = call.future.result(), None
+    s.call = None
+    try:
+        reply = call.future.result()
+    except GenomError as e:   # the module left the graph before replying (the kit's deadline calls)
+        return give_up(a, s, row, "imap::module_lost", f"{row.request}: {e.name}: {e.detail}", seconds)
+    if not reply.success and "genom::no_server" in f"{reply.exception} {reply.detail}":
+        # the module answered, but one it relies on is gone (e.g. xarm's /qarm/track)
+        return give_up(a, s, row, "imap::module_lost", f"{row.request} failed: {reply.exception}: {reply.detail}",
+                       seconds)
     record(a, s, row, reply.success, seconds, reply.exception, reply.detail)
     if reply.success and row.take:
         row.take(t, reply)
