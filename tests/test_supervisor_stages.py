@@ -12,7 +12,7 @@ from geometry_msgs.msg import Pose
 from rclpy.task import Future
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from imap_interfaces.msg import GenomState, Grasp, ImapState, ObjectModel, Objects, Placement
+from imap_interfaces.msg import GenomState, Grasp, ImapState, ManipulationStep, ObjectModel, Objects, Placement
 from imap_interfaces.srv import PickAndPlace
 from imap_node import stages, watch
 from imap_node.node import CLIENTS, component
@@ -102,12 +102,74 @@ def test_every_flag_true_follows_the_success_path_to_done():
                            "carry", "open", "detach", "retreat", "leave"]
 
 
-def test_a_refused_grasp_tries_the_next_and_the_last_ends_with_needs_regrasp():
-    fake = Fake(lambda f, c, r: _fail(c, "gp::incompatible") if c == "CT_op" else _ok(f, c, r))
+def test_a_refused_grasp_tries_the_next_then_rg_op_whose_refusal_ends_with_no_regrasp():
+    def answer(fake, client, req):
+        if client == "CT_op":
+            return _fail(client, "gp::incompatible")
+        if client == "RG_op":
+            return _fail(client, "gp::no_regrasp")
+        return _ok(fake, client, req)
+    fake = Fake(answer)
     name, detail = fake.run()
-    assert name == "imap::needs_regrasp" and "none of the 2 grasps" in detail
-    assert fake.states == ["grasps", "compatibility", "next_grasp", "compatibility", "next_grasp"]
+    assert name == "imap::no_regrasp" and "gp::no_regrasp" in detail
+    assert fake.states == ["grasps", "compatibility", "next_grasp", "compatibility", "next_grasp", "may_regrasp",
+                           "regrasp"]
     assert "held" not in detail and "rests" not in detail   # never attached: nothing to say of it
+
+
+def _step(x, support="living_table"):
+    return ManipulationStep(grasp=Grasp(object_id="can", quality=x), placement=_pose(x, -0.2, 0.77),
+                            support_id=support)
+
+
+def _regrasping(steps, fail=lambda fake, client, req: None):
+    """CT_op refuses SG_op's grasps (quality 0) and accepts RG_op's; RG_op answers `steps`."""
+    def answer(fake, client, req):
+        if client == "CT_op" and req.grasp.quality == 0.0:
+            return _fail(client, "gp::incompatible")
+        if client == "RG_op":
+            return _ok(fake, client, req, steps=steps)
+        return fail(fake, client, req) or _ok(fake, client, req)
+    return Fake(answer)
+
+
+MOTION = ["transit", "approach", "close", "attach", "transfer", "carry", "open", "detach", "retreat", "leave"]
+
+
+def test_a_regrasp_of_two_steps_puts_it_down_once_then_places_it_with_the_last_grasp():
+    steps = [_step(1.3), _step(0.5, "kitchen_table")]
+    fake = _regrasping(steps)
+    assert fake.run() == (None, "")
+    assert fake.states == ["grasps", "compatibility", "next_grasp", "compatibility", "next_grasp", "may_regrasp",
+                           "regrasp", "regrasp_step", *("rg_" + m for m in MOTION), "regrasp_step", "regrasp_final",
+                           "compatibility", *MOTION]
+    assert fake.sent.count("attach") == 2 and fake.sent.count("detach") == 2
+    t = fake.local.t
+    assert t.grasps == [steps[1].grasp] and t.target == steps[1].placement and t.picked == steps[0].placement
+
+
+def test_a_regrasp_whose_last_grasp_fails_ends_with_needs_regrasp_without_asking_rg_op_again():
+    fake = _regrasping([_step(1.3)], lambda f, c, r: _fail(c, "gp::no_path") if c == "PP_op" else None)
+    name, detail = fake.run()
+    assert name == "imap::needs_regrasp" and "RG_op's manipulation path" in detail
+    assert fake.sent.count("RG_op") == 1
+    assert fake.states[-5:] == ["regrasp_final", "compatibility", "transit", "next_grasp", "may_regrasp"]
+
+
+def test_a_failure_in_rg_carry_puts_the_object_back_and_ends_with_execution_failed():
+    carried = []
+
+    def fail(fake, client, req):
+        if client == "xarm" and fake.local.state == "rg_carry" and not carried:
+            carried.append(1)
+            return _fail(client, "xarm::tracking_error")
+    fake = _regrasping([_step(1.3), _step(0.5)], fail)
+    name, detail = fake.run()
+    assert name == "imap::execution_failed" and "xarm::tracking_error" in detail
+    assert fake.states[fake.states.index("rg_carry"):] == [
+        "rg_carry", "put_back", "put_back_placements", "put_back_check", "put_back_transfer", "put_back_carry",
+        "put_back_open", "put_back_detach", "put_back_retreat", "put_back_leave"]
+    assert "can rests on living_table" in detail and not fake.inputs["objects"].objects[0].attached
 
 
 def test_no_transfer_path_puts_the_object_back_on_the_nearest_support_and_ends_with_no_path():

@@ -20,7 +20,7 @@ from trajectory_msgs.msg import JointTrajectory
 from genom import ETHER, Activity, BadInput, Client, Component, GenomError, Input, Pause, Poster, Task
 from imap_interfaces.msg import GenomState, ImapState, Objects
 from imap_interfaces.srv import (AbortActivity, Attach, CheckCompatibility, Close, Detach, Open, PickAndPlace, PlanGraspSet,
-                                 PlanPath, StablePlacements, Stop, TrackPath)
+                                 PlanPath, Regrasp, StablePlacements, Stop, TrackPath)
 
 from . import stages
 from .pick_and_place import PICK_AND_PLACE, Task as TaskData
@@ -31,7 +31,7 @@ WORLD_WAIT = 5.0       # s to wait for ObjMod's world to hold the object
 CLIENTS = [Client("SG_op", PlanGraspSet, "/{gp}/plan_grasp_set"),
            Client("SP_op", StablePlacements, "/{gp}/stable_placements"),
            Client("CT_op", CheckCompatibility, "/{gp}/check_compatibility"),
-           Client("PP_op", PlanPath, "/{gp}/plan_path"),
+           Client("PP_op", PlanPath, "/{gp}/plan_path"), Client("RG_op", Regrasp, "/{gp}/regrasp"),
            Client("xarm", TrackPath, "/{xarm}/track_path"),
            Client("close", Close, "/{fingm}/close"), Client("open", Open, "/{fingm}/open"),
            Client("attach", Attach, "/{objmod}/attach"), Client("detach", Detach, "/{objmod}/detach"),
@@ -113,7 +113,7 @@ component = Component(
     tasks=[Task("supervisor", period=0.01)],
     services=[
         Activity("pick_and_place", PickAndPlace, task="supervisor", validate=check,
-                 throws=["unknown_object", "no_placement", "no_grasp", "needs_regrasp", "no_path",
+                 throws=["unknown_object", "no_placement", "no_grasp", "needs_regrasp", "no_regrasp", "no_path",
                          "execution_failed", "grasp_failed", "world_model", "module_lost", "timeout"],
                  codels={"start": start, "world": world, "step": step, "stop": stop}),
     ],

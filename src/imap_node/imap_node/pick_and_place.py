@@ -1,5 +1,10 @@
 """The pick-and-place machine (thesis 2.3, Fig. 2.3) as a table of stages, and the task's data.
 
+When no grasp of SG_op's set is compatible with the target, RG_op (2.1.7) gives a manipulation path:
+each step but the last is executed by the `rg_` rows (pick where the object is, put it down at the
+step's intermediate placement, let go); the last step's grasp, compatible with the goal, is then the
+only grasp of the final pick-and-place (`compatibility`, ...).
+
 Each row's request is built from the task's data (`Task`) and its reply's useful part written back
 into it. A failure after the object is attached takes the recovery branch (`put_back...`, issue 12):
 the object is placed on a stable placement of the nearest support the arm can reach, or at its start
@@ -15,9 +20,9 @@ from geometry_msgs.msg import Pose
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from imap_interfaces.msg import Grasp, Objects
+from imap_interfaces.msg import Grasp, ManipulationStep, Objects
 from imap_interfaces.srv import (Attach, CheckCompatibility, Close, Detach, Open, PlanGraspSet, PlanPath,
-                                 StablePlacements, Stop, TrackPath)
+                                 Regrasp, StablePlacements, Stop, TrackPath)
 from genom.convert import pose_matrix, pose_msg as matrix_pose, quaternion
 from imap_core.poses import quaternion_angle
 
@@ -29,7 +34,7 @@ GRASP_SET = 10         # grasps asked of SG_op
 INTENSITY = 0.5        # fingm squeeze
 HOME_ARM = (0.0, 0.5, -2.0, 0.0, -1.0, 0.0)   # the folded arm (imap_robots Robot.neutral)
 # deadlines (s): planning gets its time budget and a margin (a loaded machine); the rest a few seconds
-GRASP_BUDGET, PATH_BUDGET, PLAN_MARGIN = 60.0, 5.0, 30.0
+GRASP_BUDGET, PATH_BUDGET, REGRASP_BUDGET, PLAN_MARGIN = 60.0, 5.0, 30.0, 30.0
 CHECK, HAND, WORLD, TIMING, HALT = 30.0, 30.0, 10.0, 30.0, 15.0
 
 
@@ -46,6 +51,10 @@ class Task:
     world: Objects = field(default_factory=Objects)   # /objmod/objects, refreshed every period
     grasps: list[Grasp] = field(default_factory=list)   # SG_op's ranked set
     k: int = 0                         # the grasp tried
+    picked: Pose | None = None         # the object's pose the grasps were planned at (None: start)
+    steps: list[ManipulationStep] = field(default_factory=list)   # RG_op's manipulation path
+    s: int = 0                         # the regrasp step next executed
+    regrasped: bool = False            # RG_op was asked (once per task)
     placing: JointState | None = None  # CT_op: the robot holding the object at the target
     path: JointTrajectory | None = None   # the last PP_op path, executed by the next xarm row
     attached: bool = False             # the object was attached (a failure then says where it is)
@@ -142,7 +151,8 @@ def _next_spot(t):
 
 def _held_grasp(t) -> Grasp:
     """The grasp as it is now: its frame moved with the object (ObjMod) since it was planned at `start`."""
-    g, moved = copy.deepcopy(t.grasps[t.k]), pose_matrix(t.obj().pose) @ np.linalg.inv(pose_matrix(t.start))
+    g, at = copy.deepcopy(t.grasps[t.k]), t.picked or t.start
+    moved = pose_matrix(t.obj().pose) @ np.linalg.inv(pose_matrix(at))
     g.grasp_frame = matrix_pose(moved @ pose_matrix(g.grasp_frame))
     return g
 
@@ -165,12 +175,82 @@ def _transfer(t):
     return _plan(t, goal=_arm_and_base(t.placing), holding=t.object_id)
 
 
+# regrasp (RG_op, thesis 2.1.7) ------------------------------------------------------------------------
+def _may_regrasp(t):
+    if t.regrasped:
+        return False, "the last grasp of RG_op's manipulation path failed too"
+    t.regrasped = True
+    return True, "RG_op: through intermediate placements"
+
+
+def _regrasp(t):
+    return Regrasp.Request(object_id=t.object_id, target=t.target, support_id=t.support_id,
+                           end_effector=t.end_effector, seed=t.seed, time_budget=REGRASP_BUDGET)
+
+
+def _steps(t, reply):
+    t.steps, t.s = list(reply.steps), 0
+
+
+def _take_step(t, step, at):
+    """The step's grasp, planned with the object at `at`, is the only one; its placement the target."""
+    t.grasps, t.k, t.target, t.picked = [step.grasp], 0, step.placement, at
+    t.placing = step.release_configuration
+
+
+def _regrasp_step(t):
+    """True while intermediate placements remain (all steps but the last)."""
+    if t.s >= len(t.steps) - 1:
+        return False, f"{max(len(t.steps) - 1, 0)} intermediate placement(s) done"
+    step = t.steps[t.s]
+    _take_step(t, step, t.steps[t.s - 1].placement if t.s else t.start)
+    t.s += 1
+    p = step.placement.position
+    return True, (f"step {t.s} of {len(t.steps)}: put it on {step.support_id} at ({p.x:.3f}, {p.y:.3f}, "
+                  f"{p.z:.3f}) and take it again")
+
+
+def _regrasp_final(t):
+    if not t.steps:
+        return False, "RG_op gave no step"
+    _take_step(t, t.steps[-1], t.steps[-2].placement if len(t.steps) > 1 else t.start)
+    return True, f"step {len(t.steps)} of {len(t.steps)}: the grasp compatible with the goal"
+
+
 def _planned(budget):
     return lambda t: budget + PLAN_MARGIN
 
 
 def _fixed(seconds):
     return lambda t: seconds
+
+
+def _motion(p: str, no_transit: str, after: str) -> tuple[Row, ...]:
+    """Pick with grasps[k], carry to `placing`, let go, retreat (state names prefixed by `p`)."""
+    return (
+        Row(f"{p}transit", "PP_op", "/gp/plan_path", f"{p}approach", no_transit, "PP_op",   # fingers: pre-shape
+            build=lambda t: _plan(t, goal=t.grasps[t.k].configuration, approach=APPROACH),
+            take=_path, deadline=_planned(PATH_BUDGET)),
+        Row(f"{p}approach", "xarm", "/xarm/track_path", f"{p}close", "!imap::execution_failed", "xarm", build=_track,
+            deadline=_fixed(TIMING)),
+        Row(f"{p}close", "fingm", "/fingm/close", f"{p}attach", "!imap::grasp_failed", "close",
+            build=lambda t: Close.Request(object_id=t.object_id, intensity=INTENSITY), deadline=_fixed(HAND)),
+        Row(f"{p}attach", "ObjMod", "/objmod/attach", f"{p}transfer", "!imap::world_model", "attach",
+            build=lambda t: Attach.Request(id=t.object_id), take=lambda t, r: setattr(t, "attached", True),
+            deadline=_fixed(WORLD)),
+        Row(f"{p}transfer", "PP_op", "/gp/plan_path", f"{p}carry", "put_back", "PP_op", build=_transfer, take=_path,
+            deadline=_planned(PATH_BUDGET), fails="imap::no_path"),
+        Row(f"{p}carry", "xarm", "/xarm/track_path", f"{p}open", "put_back", "xarm", build=_track,
+            deadline=_fixed(TIMING), fails="imap::execution_failed"),
+        Row(f"{p}open", "fingm", "/fingm/open", f"{p}detach", "!imap::execution_failed", "open",
+            build=lambda t: Open.Request(), deadline=_fixed(HAND)),
+        Row(f"{p}detach", "ObjMod", "/objmod/detach", f"{p}retreat", "!imap::world_model", "detach",   # let go there
+            build=lambda t: Detach.Request(id=t.object_id), deadline=_fixed(WORLD)),
+        Row(f"{p}retreat", "PP_op", "/gp/plan_path", f"{p}leave", "!imap::no_path", "PP_op", build=_home, take=_path,
+            deadline=_planned(PATH_BUDGET)),
+        Row(f"{p}leave", "xarm", "/xarm/track_path", after, "!imap::execution_failed", "xarm", build=_track,
+            deadline=_fixed(TIMING)),
+    )
 
 
 PICK_AND_PLACE = (
@@ -188,29 +268,16 @@ PICK_AND_PLACE = (
         build=lambda t: CheckCompatibility.Request(object_id=t.object_id, grasp=t.grasps[t.k], target=t.target,
                                                    seed=t.seed),
         take=_placing, deadline=_fixed(CHECK)),
-    Row("next_grasp", "choose", "(next ranked grasp)", "compatibility", "!imap::needs_regrasp", build=_next_grasp),
-    Row("transit", "PP_op", "/gp/plan_path", "approach", "next_grasp", "PP_op",   # fingers: pre-shape
-        build=lambda t: _plan(t, goal=t.grasps[t.k].configuration, approach=APPROACH),
-        take=_path, deadline=_planned(PATH_BUDGET)),
-    Row("approach", "xarm", "/xarm/track_path", "close", "!imap::execution_failed", "xarm", build=_track,
-        deadline=_fixed(TIMING)),
-    Row("close", "fingm", "/fingm/close", "attach", "!imap::grasp_failed", "close",
-        build=lambda t: Close.Request(object_id=t.object_id, intensity=INTENSITY), deadline=_fixed(HAND)),
-    Row("attach", "ObjMod", "/objmod/attach", "transfer", "!imap::world_model", "attach",
-        build=lambda t: Attach.Request(id=t.object_id), take=lambda t, r: setattr(t, "attached", True),
-        deadline=_fixed(WORLD)),
-    Row("transfer", "PP_op", "/gp/plan_path", "carry", "put_back", "PP_op", build=_transfer, take=_path,
-        deadline=_planned(PATH_BUDGET), fails="imap::no_path"),
-    Row("carry", "xarm", "/xarm/track_path", "open", "put_back", "xarm", build=_track, deadline=_fixed(TIMING),
-        fails="imap::execution_failed"),
-    Row("open", "fingm", "/fingm/open", "detach", "!imap::execution_failed", "open", build=lambda t: Open.Request(),
-        deadline=_fixed(HAND)),
-    Row("detach", "ObjMod", "/objmod/detach", "retreat", "!imap::world_model", "detach",   # where the hand let go
-        build=lambda t: Detach.Request(id=t.object_id), deadline=_fixed(WORLD)),
-    Row("retreat", "PP_op", "/gp/plan_path", "leave", "!imap::no_path", "PP_op", build=_home, take=_path,
-        deadline=_planned(PATH_BUDGET)),
-    Row("leave", "xarm", "/xarm/track_path", "done", "!imap::execution_failed", "xarm", build=_track,
-        deadline=_fixed(TIMING)),
+    Row("next_grasp", "choose", "(next ranked grasp)", "compatibility", "may_regrasp", build=_next_grasp),
+    Row("may_regrasp", "choose", "(RG_op not asked yet)", "regrasp", "!imap::needs_regrasp", build=_may_regrasp),
+    Row("regrasp", "RG_op", "/gp/regrasp", "regrasp_step", "!imap::no_regrasp", "RG_op", build=_regrasp,
+        take=_steps, deadline=_planned(REGRASP_BUDGET)),
+    Row("regrasp_step", "choose", "(an intermediate placement left)", "rg_transit", "regrasp_final",
+        build=_regrasp_step),
+    Row("regrasp_final", "choose", "(RG_op's last grasp)", "compatibility", "!imap::no_regrasp",
+        build=_regrasp_final),
+    *_motion("rg_", "!imap::no_path", "regrasp_step"),
+    *_motion("", "next_grasp", "done"),
     # a module lost or late, or an abort: stop the robot; holding the object (halt_held), put it back
     Row("halt", "qarm", "/qarm/stop", "failed", "failed", "stop", build=lambda t: Stop.Request(),
         deadline=_fixed(HALT)),
