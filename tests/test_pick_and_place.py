@@ -89,7 +89,7 @@ def test_the_recorded_bag_holds_posters_requests_and_replies(demo):
     assert abs(can.pose.position.y - 1.67) < 0.05 and len(events["/qarm/state"].position) == 11
 
 
-def test_an_unreachable_target_ends_with_needs_regrasp_and_nothing_moved(client):
+def test_an_unreachable_target_ends_with_no_regrasp_and_nothing_moved(client):
     from imap_interfaces.msg import Objects
     from imap_interfaces.srv import PickAndPlace
     from sensor_msgs.msg import JointState
@@ -100,8 +100,8 @@ def test_an_unreachable_target_ends_with_needs_regrasp_and_nothing_moved(client)
         req = dict(object_id="soup_can", seed=1)
         reply = client.call(PickAndPlace, "/imap/pick_and_place", timeout=120,
                             target=_pose(0.0, 1.75, 2.6), **req)   # 2.6 m up: out of the arm's reach
-        assert not reply.success and reply.exception == "imap::needs_regrasp", reply.detail
-        assert [c.name for c in reply.calls][:2] == ["SG_op", "CT_op"]
+        assert not reply.success and reply.exception == "imap::no_regrasp", reply.detail
+        assert [c.name for c in reply.calls][:2] == ["SG_op", "CT_op"] and reply.calls[-1].name == "RG_op"
         assert not any(c.name in ("PP_op", "xarm", "fingm", "ObjMod") for c in reply.calls)
         after = client.latest(Objects, "/objmod/objects")
         pose = {o.id: o.pose for o in after.objects}

@@ -17,8 +17,10 @@ import threading
 import time
 from types import SimpleNamespace
 
+import numpy as np
+
 POS_TOL, ANGLE_TOL = 0.01, math.radians(5.0)
-PLANNING = {"SP_op", "SG_op", "CT_op", "PP_op", "choose"}
+PLANNING = {"SP_op", "SG_op", "CT_op", "PP_op", "RG_op", "choose"}
 RECORDED = ("/imap/pick_and_place/_service_event", "/imap/state", "/qarm/state", "/objmod/objects",
             "/gp/plan_path/_service_event", "/xarm/track_path/_service_event")   # waited for
 
@@ -26,6 +28,15 @@ RECORDED = ("/imap/pick_and_place/_service_event", "/imap/state", "/qarm/state",
 def _distance(p, q) -> float:
     a, b = p.position, q.position
     return math.dist((a.x, a.y, a.z), (b.x, b.y, b.z))
+
+
+def _pose(xyz_rpy):
+    from genom.convert import pose_msg
+    from scipy.spatial.transform import Rotation
+
+    m = np.eye(4)
+    m[:3, :3], m[:3, 3] = Rotation.from_euler("xyz", xyz_rpy[3:]).as_matrix(), xyz_rpy[:3]
+    return pose_msg(m)
 
 
 def _start(cmd, log):
@@ -95,7 +106,10 @@ def run(args) -> int:
                                    end_effector=args.end_effector)
         req.target.position.x, req.target.position.y = args.x, args.y
         req.target.orientation.w = 1.0
-        print(f"imap demo: pick {args.object} and place it on {args.support} near ({args.x}, {args.y}) "
+        goal = f"on {args.support} near ({args.x}, {args.y})"
+        if args.pose:
+            req.support_id, req.target, goal = "", _pose(args.pose), f"at {args.pose}"
+        print(f"imap demo: pick {args.object} and place it {goal} "
               f"[scene {os.path.relpath(args.scene, root)}, seed {args.seed}, time scale {args.time_scale}]")
         t_task = time.monotonic()
         future = client.call_async(req)
@@ -115,6 +129,9 @@ def run(args) -> int:
     for c in rep.calls:
         note = c.exception + (": " if c.exception and c.detail else "") + c.detail
         print(f"{c.state:<14} {c.name:<8} {str(c.flag).lower():<5} {c.seconds:7.2f}  {note[:90]}")
+    steps = [c.detail for c in rep.calls if c.state in ("regrasp_step", "regrasp_final") and c.flag]
+    for i, step in enumerate(steps):
+        print(("regrasp: " if i == 0 else "         ") + step)
     planning = sum(c.seconds for c in rep.calls if c.name in PLANNING)
     motion = sum(c.seconds for c in rep.calls if c.name not in PLANNING)
     from genom.convert import quaternion

@@ -64,6 +64,8 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--support", default="kitchen_table", help="where to place it (a support of the scene)")
     d.add_argument("--x", type=float, default=0.0, help="near this point of the support (world x, y)")
     d.add_argument("--y", type=float, default=1.75)
+    d.add_argument("--pose", type=float, nargs=6, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"), default=None,
+                   help="the target pose itself (world; instead of --support, --x, --y)")
     d.add_argument("--scene", default="scenes/kitchen.yaml")
     d.add_argument("--end-effector", default="gripper3")
     d.add_argument("--seed", type=int, default=1)
