@@ -178,7 +178,7 @@ def test_no_transfer_path_puts_the_object_back_on_the_nearest_support_and_ends_w
     def answer(fake, client, req):
         if client == "PP_op":
             plans.append(req.holding)
-            if req.holding and len([h for h in plans if h]) == 1:   # the transfer to the target
+            if req.holding and len([h for h in plans if h]) <= 2:   # the transfers to the target
                 return _fail(client, "gp::no_path")
         return _ok(fake, client, req)
     fake = Fake(answer)
@@ -186,7 +186,7 @@ def test_no_transfer_path_puts_the_object_back_on_the_nearest_support_and_ends_w
     assert name == "imap::no_path" and "gp::no_path" in detail
     assert "can rests on living_table" in detail and "released" in detail
     assert fake.states[fake.states.index("transfer"):] == [
-        "transfer", "put_back", "put_back_placements", "put_back_check", "put_back_transfer", "put_back_carry",
+        "transfer", "transfer_along", "put_back", "put_back_placements", "put_back_check", "put_back_transfer", "put_back_carry",
         "put_back_open", "put_back_detach", "put_back_retreat", "put_back_leave"]
     assert not fake.inputs["objects"].objects[0].attached
 

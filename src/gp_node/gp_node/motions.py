@@ -48,7 +48,8 @@ def ends(robot, start, goal, depart: float = 0.0, approach: float = 0.0, lift: f
          preshaped: bool = True):
     """(goal, start_ends, goal_ends) of a path: `depart` m back along the tool's Z or `lift` m up
     at the start; `approach` m along the tool's Z to the goal (fingers pre-shaped from the goal's
-    when `preshaped`, else the start's) or `lift` m down to it. A None end: out of reach."""
+    when `preshaped`, else the start's; after a `lift` m lowering to the approach's start) or `lift` m
+    down to it. A None end: out of reach."""
     f = robot.finger_idx
     goal = np.array(goal, dtype=float)
     up = np.array([0.0, 0.0, lift])
@@ -59,6 +60,9 @@ def ends(robot, start, goal, depart: float = 0.0, approach: float = 0.0, lift: f
     if approach:
         goal[f] = preshape(robot, goal[f]) if preshaped else start[f]
         goal_ends = approach_ends(robot, start, goal, approach)
+        if lift and goal_ends[0] is not None:   # a held object: lowered to the approach's start, then in
+            down = line_from(robot, goal_ends[0], up)
+            goal_ends = [None] if down is None else [*down[::-1][:-1], *goal_ends]
     else:
         if lift:
             line = line_from(robot, goal, up)

@@ -19,6 +19,8 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from .record import DRAIN_MAX
+
 POS_TOL, ANGLE_TOL = 0.01, math.radians(5.0)
 PLANNING = {"SP_op", "SG_op", "CT_op", "PP_op", "RG_op", "choose"}
 RECORDED = ("/imap/pick_and_place/_service_event", "/imap/state", "/qarm/state", "/objmod/objects",
@@ -121,7 +123,7 @@ def run(args) -> int:
         time.sleep(1.0)   # the last posters and replies reach the recorder
     finally:
         if recorder is not None:
-            _stop(recorder)
+            _stop(recorder, DRAIN_MAX + 10.0)   # it drains, then writes the bag: never killed before
         _stop(up)
         log.close()
         rclpy.try_shutdown()
@@ -139,7 +141,7 @@ def run(args) -> int:
 
     d = _distance(rep.final_pose, rep.target_pose)
     ang = quaternion_angle(quaternion(rep.final_pose), quaternion(rep.target_pose))
-    ok = rep.success and d <= POS_TOL and ang <= ANGLE_TOL and all(c.flag for c in rep.calls if c.name != "choose")
+    ok = rep.success and d <= POS_TOL and ang <= ANGLE_TOL   # refused grasps or paths on the way are the machine's
     wall = time.monotonic() - t0
     p = rep.final_pose.position
     print(f"task: {'done' if rep.success else rep.exception + ': ' + rep.detail} in {task:.1f} s "

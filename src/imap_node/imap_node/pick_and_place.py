@@ -34,7 +34,7 @@ GRASP_SET = 10         # grasps asked of SG_op
 INTENSITY = 0.5        # fingm squeeze
 HOME_ARM = (0.0, 0.5, -2.0, 0.0, -1.0, 0.0)   # the folded arm (imap_robots Robot.neutral)
 # deadlines (s): planning gets its time budget and a margin (a loaded machine); the rest a few seconds
-GRASP_BUDGET, PATH_BUDGET, TRANSFER_BUDGET, REGRASP_BUDGET, PLAN_MARGIN = 60.0, 5.0, 20.0, 120.0, 30.0
+GRASP_BUDGET, PATH_BUDGET, REGRASP_BUDGET, PLAN_MARGIN = 60.0, 5.0, 120.0, 30.0
 CHECK, HAND, WORLD, TIMING, HALT = 30.0, 30.0, 10.0, 30.0, 15.0
 
 
@@ -172,7 +172,12 @@ def _placing(t, reply):
 
 
 def _transfer(t):
-    return _plan(t, goal=_arm_and_base(t.placing), holding=t.object_id, time_budget=TRANSFER_BUDGET)
+    return _plan(t, goal=_arm_and_base(t.placing), holding=t.object_id)
+
+
+def _transfer_along(t):
+    """The transfer ending with a straight tool motion along its Z (into a shelf) instead of lowering it."""
+    return _plan(t, goal=_arm_and_base(t.placing), holding=t.object_id, approach=APPROACH)
 
 
 # regrasp (RG_op, thesis 2.1.7) ------------------------------------------------------------------------
@@ -238,8 +243,10 @@ def _motion(p: str, no_transit: str, after: str) -> tuple[Row, ...]:
         Row(f"{p}attach", "ObjMod", "/objmod/attach", f"{p}transfer", "!imap::world_model", "attach",
             build=lambda t: Attach.Request(id=t.object_id), take=lambda t, r: setattr(t, "attached", True),
             deadline=_fixed(WORLD)),
-        Row(f"{p}transfer", "PP_op", "/gp/plan_path", f"{p}carry", "put_back", "PP_op", build=_transfer, take=_path,
-            deadline=_planned(TRANSFER_BUDGET), fails="imap::no_path"),
+        Row(f"{p}transfer", "PP_op", "/gp/plan_path", f"{p}carry", f"{p}transfer_along", "PP_op", build=_transfer,
+            take=_path, deadline=_planned(PATH_BUDGET)),
+        Row(f"{p}transfer_along", "PP_op", "/gp/plan_path (in along the tool's Z)", f"{p}carry", "put_back", "PP_op",
+            build=_transfer_along, take=_path, deadline=_planned(PATH_BUDGET), fails="imap::no_path"),
         Row(f"{p}carry", "xarm", "/xarm/track_path", f"{p}open", "put_back", "xarm", build=_track,
             deadline=_fixed(TIMING), fails="imap::execution_failed"),
         Row(f"{p}open", "fingm", "/fingm/open", f"{p}detach", "!imap::execution_failed", "open",
@@ -293,7 +300,7 @@ PICK_AND_PLACE = (
         build=_check_spot, take=_placing, deadline=_fixed(CHECK)),
     Row("put_back_next", "choose", "(next placement)", "put_back_check", "put_back", build=_next_spot),
     Row("put_back_transfer", "PP_op", "/gp/plan_path", "put_back_carry", "put_back_next", "PP_op",
-        build=_transfer, take=_path, deadline=_planned(TRANSFER_BUDGET)),
+        build=_transfer, take=_path, deadline=_planned(PATH_BUDGET)),
     Row("put_back_carry", "xarm", "/xarm/track_path", "put_back_open", "failed", "xarm", build=_track,
         deadline=_fixed(TIMING)),
     Row("put_back_open", "fingm", "/fingm/open", "put_back_detach", "failed", "open", build=lambda t: Open.Request(),
