@@ -73,6 +73,19 @@ def test_objects_furniture_and_the_held_can_follow_the_recorded_poses(pick_and_p
     assert np.linalg.norm(can[-1, :2] - table[-1, :2]) < 0.4 and can[-1, 2] > table[-1, 2]   # on it
 
 
+def test_the_committed_regrasp_run_shows_the_box_put_down_once_then_standing_in_the_cubby(tmp_path):
+    bag, out = os.path.join(ROOT, "bags", "regrasp.mcap"), tmp_path / "regrasp.rrd"
+    run = subprocess.run(["imap", "view", bag, "--rrd", str(out)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stdout + run.stderr
+    _, box = timed(read_rrd(out)["/world/objects/box", False], "Transform3D:translation")
+    box = np.array(box).reshape(-1, 3)
+    assert np.allclose(box[0], (1.0, 0.25, 0.7605), atol=1e-3)                     # lying, as in the scene
+    assert np.allclose(box[-1], (0.92, -0.35, 0.82), atol=0.01)                    # standing in the cubby
+    rested = [p for p, q in zip(box[1:], box[2:]) if np.allclose(p, q, atol=1e-6) and p[2] > 0.8
+              and np.linalg.norm(p[:2] - (0.92, -0.35)) > 0.1]
+    assert rested                                  # the intermediate placement: standing, away from the goal
+
+
 def test_the_held_can_moves_with_the_hand_between_objmod_updates(pick_and_place):
     t_can, can = timed(pick_and_place["/world/objects/soup_can", False], "Transform3D:translation")
     t_palm, palm = timed(pick_and_place["/world/robot/gripper_palm_0", False], "Transform3D:translation")
