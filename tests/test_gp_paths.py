@@ -342,3 +342,17 @@ def test_a_top_grasp_of_the_upright_mug_places_it_upright_not_upside_down(robot,
     assert Independent(robot, kitchen_obstacles, held).collisions(q) == []
     q, _ = placing_configuration(robot, scene, grasp_in_object, upside_down, fingers)
     assert q is None                                      # the hand would be in the table
+
+
+def test_a_transfer_along_the_tool_is_lowered_to_the_approach_start_first(robot):
+    from gp_node.motions import ends
+
+    q = robot.neutral()
+    goal, _, goal_ends = ends(robot, q, q, approach=0.08, lift=0.05, preshaped=False)
+    tool = robot.frame_pose(q, "tool")
+    pre = tool[:3, 3] - 0.08 * tool[:3, 2]                       # the approach's start
+    first, last = (robot.frame_pose(goal_ends[i], "tool")[:3, 3] for i in (0, -1))
+    np.testing.assert_allclose(first, pre + (0, 0, 0.05), atol=2e-3)   # lifted above it: the middle's goal
+    assert np.linalg.norm(last - tool[:3, 3]) < 0.02                # the straight motion in ends at the goal
+    heights = [robot.frame_pose(g, "tool")[2, 3] for g in goal_ends]
+    assert heights[0] > heights[len(heights) // 3] - 1e-9            # down first, then along the tool
