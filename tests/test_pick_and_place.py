@@ -171,6 +171,15 @@ def test_imap_fsm_prints_the_machine_table():
     assert all(r.client or r.operator == "choose" for r in PICK_AND_PLACE)   # every call names its client
     # a failure after the attach takes the recovery branch, which ends with the task's first failure
     after = OPERATOR_STATES[OPERATOR_STATES.index("attach") + 1:OPERATOR_STATES.index("open")]
-    assert all(r.on_false == "put_back" and r.fails for r in PICK_AND_PLACE if r.state in after)
+    table = {r.state: r for r in PICK_AND_PLACE}
+
+    def recovers(state):   # its flag false leads (through a second try: transfer_along) to put_back
+        r = table[state]
+        while r.on_false != "put_back":
+            if r.on_false not in table or r.on_false == state:
+                return False
+            r = table[r.on_false]
+        return bool(r.fails)
+    assert all(recovers(s) for s in after + ["rg_" + s for s in after])   # the regrasp steps' rows too
     bad = subprocess.run(["imap", "fsm", "juggle"], capture_output=True, text=True, timeout=30)
     assert bad.returncode == 2 and "pick_and_place" in bad.stderr
