@@ -84,7 +84,8 @@ def test_the_recorded_bag_holds_posters_requests_and_replies(demo):
     assert [len(e.request) for e in pick] == [1, 0] and pick[1].response[0].success
     assert pick[0].request[0].object_id == "soup_can"
     final_state = events["/imap/state"]
-    assert final_state.state == "done" and all(c.flag for c in final_state.calls if c.name != "choose")
+    last = {c.state: c.flag for c in final_state.calls}   # a refused grasp or a second transfer try on the way
+    assert final_state.state == "done" and all(last[s] for s in OPERATOR_STATES if s in last), final_state.calls
     can = next(o for o in events["/objmod/objects"].objects if o.id == "soup_can")
     assert abs(can.pose.position.y - 1.67) < 0.05 and len(events["/qarm/state"].position) == 11
 
