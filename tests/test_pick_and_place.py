@@ -84,13 +84,13 @@ def test_the_recorded_bag_holds_posters_requests_and_replies(demo):
     assert [len(e.request) for e in pick] == [1, 0] and pick[1].response[0].success
     assert pick[0].request[0].object_id == "soup_can"
     final_state = events["/imap/state"]
-    last = {c.state: c.flag for c in final_state.calls}   # a grasp refused on the way: the last call counts
-    assert final_state.state == "done" and all(last.values()), final_state.calls
+    last = {c.state: c.flag for c in final_state.calls}   # a refused grasp or a second transfer try on the way
+    assert final_state.state == "done" and all(last[s] for s in OPERATOR_STATES if s in last), final_state.calls
     can = next(o for o in events["/objmod/objects"].objects if o.id == "soup_can")
     assert abs(can.pose.position.y - 1.67) < 0.05 and len(events["/qarm/state"].position) == 11
 
 
-def test_an_unreachable_target_ends_with_needs_regrasp_and_nothing_moved(client):
+def test_an_unreachable_target_ends_with_no_regrasp_and_nothing_moved(client):
     from imap_interfaces.msg import Objects
     from imap_interfaces.srv import PickAndPlace
     from sensor_msgs.msg import JointState
@@ -101,8 +101,8 @@ def test_an_unreachable_target_ends_with_needs_regrasp_and_nothing_moved(client)
         req = dict(object_id="soup_can", seed=1)
         reply = client.call(PickAndPlace, "/imap/pick_and_place", timeout=120,
                             target=_pose(0.0, 1.75, 2.6), **req)   # 2.6 m up: out of the arm's reach
-        assert not reply.success and reply.exception == "imap::needs_regrasp", reply.detail
-        assert [c.name for c in reply.calls][:2] == ["SG_op", "CT_op"]
+        assert not reply.success and reply.exception == "imap::no_regrasp", reply.detail
+        assert [c.name for c in reply.calls][:2] == ["SG_op", "CT_op"] and reply.calls[-1].name == "RG_op"
         assert not any(c.name in ("PP_op", "xarm", "fingm", "ObjMod") for c in reply.calls)
         after = client.latest(Objects, "/objmod/objects")
         pose = {o.id: o.pose for o in after.objects}
@@ -172,6 +172,15 @@ def test_imap_fsm_prints_the_machine_table():
     assert all(r.client or r.operator == "choose" for r in PICK_AND_PLACE)   # every call names its client
     # a failure after the attach takes the recovery branch, which ends with the task's first failure
     after = OPERATOR_STATES[OPERATOR_STATES.index("attach") + 1:OPERATOR_STATES.index("open")]
-    assert all(r.on_false == "put_back" and r.fails for r in PICK_AND_PLACE if r.state in after)
+    table = {r.state: r for r in PICK_AND_PLACE}
+
+    def recovers(state):   # its flag false leads (through a second try: transfer_along) to put_back
+        r = table[state]
+        while r.on_false != "put_back":
+            if r.on_false not in table or r.on_false == state:
+                return False
+            r = table[r.on_false]
+        return bool(r.fails)
+    assert all(recovers(s) for s in after + ["rg_" + s for s in after])   # the regrasp steps' rows too
     bad = subprocess.run(["imap", "fsm", "juggle"], capture_output=True, text=True, timeout=30)
     assert bad.returncode == 2 and "pick_and_place" in bad.stderr
