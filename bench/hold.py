@@ -61,6 +61,9 @@ MASS = {"001_chips_can": 0.205, "002_master_chef_can": 0.414, "003_cracker_box":
         "062_dice": 0.0052, "077_rubiks_cube": 0.094}
 HOLD_KP = 2e4                   # N/m, a holding drive's stiffness (0.75 mm under FORCE)
 HOLD_LIMIT = 2.0                # its force limit, in FORCE: a locked drive holds more than it drives
+SOLREF = 0.003                  # s, the contacts' time constant, on BOTH geoms: MuJoCo averages the
+                                # two, and the fingertips' default 0.02 gave a contact soft enough
+                                # to creep (a 0.5 kg box 'slipped' 10 mm under mu 0.5 and mu 1.0 alike)
 PATCH = 0.004                   # m, radius of a rubber fingertip's contact patch under FORCE
 FORCE = 15.0                    # N per finger
 SQUEEZE = 0.01                  # m past the contact
@@ -111,7 +114,7 @@ def model_xml(parts, grasp, hand, density=DENSITY) -> str:
     meshes = "".join(f'<mesh name="p{i}" vertex="{_floats(p.vertices)}" face="{_floats(p.faces)}"/>'
                      for i, p in enumerate(parts))
     geoms = "".join(f'<geom type="mesh" mesh="p{i}" density="{density:.7g}" contype="2" conaffinity="1" '
-                    f'friction="{MU} {TORSION:.6g} 0.0001" condim="4" solref="0.003 1"/>' for i in range(len(parts)))
+                    f'friction="{MU} {TORSION:.6g} 0.0001" condim="4" solref="{SOLREF} 1"/>' for i in range(len(parts)))
     rot, org = grasp.frame[:3, :3], grasp.frame[:3, 3]
     radius = P.GRIPPER3_TIP_RADIUS if hand == "gripper3" else P.BH_LINK_WIDTH / 2
     fingers, acts = "", ""
@@ -125,7 +128,8 @@ def model_xml(parts, grasp, hand, density=DENSITY) -> str:
         local = rot.T @ (centre - org)
         fingers += (f'<body name="f{k}" pos="{_floats(local)}" gravcomp="1"><joint name="j{k}" type="slide" '
                     f'axis="{_floats(rot.T @ axis)}" damping="20"/><geom type="sphere" size="{radius}" '
-                    f'mass="0.05" contype="1" conaffinity="2" friction="{MU} {TORSION:.6g} 0.0001" condim="4"/></body>')
+                    f'mass="0.05" contype="1" conaffinity="2" friction="{MU} {TORSION:.6g} 0.0001" condim="4" '
+                    f'solref="{SOLREF} 1"/></body>')
         force = FORCE / 2 if hand == "gripper3" and k < 2 else FORCE   # finger A's force on its two tips
         acts += (f'<position joint="j{k}" kp="{4 * force / SQUEEZE}" forcelimited="true" '
                  f'forcerange="{-force} {force}"/>')
