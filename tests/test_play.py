@@ -44,7 +44,9 @@ def test_a_played_run_recorded_again_is_the_same_run_at_the_recorded_pace(tmp_pa
     for topic in topics:
         t0, first = payloads(BAG, topic)
         t1, second = payloads(again, topic)
-        assert len(second) >= 0.95 * len(first), (topic, len(first), len(second))
+        # keep-last(1) posters may replace a value of a burst before it is sent: 95%, less one such value
+        # (a poster of a few large messages, /objmod/objects), and the latched last value always arrives
+        assert len(second) >= 0.95 * len(first) - 1 and second[-1] == first[-1], (topic, len(first), len(second))
         rest = iter(first)
         assert all(any(d == o for o in rest) for d in second), topic       # a subsequence of the run
         if len(t0) > 100:                                   # /qarm/state: the pace, divided by the rate

@@ -245,3 +245,18 @@ def test_a_module_is_lost_only_when_the_others_are_heard_from_meanwhile():
     assert w.lost(fake, row) == "xarm"      # gp spoke since: xarm (first of the row's needs) is lost
     w.seen["xarm"] = (fake.inputs["life_xarm"], now)
     assert w.lost(fake, row) == "qarm"      # a motion needs qarm too
+
+
+def test_a_module_restarted_after_a_call_was_sent_is_lost_with_that_call():
+    from imap_interfaces.msg import GenomState, TaskInfo
+
+    fake = Fake(_ok, state="approach")
+    w, row = fake.local.watch, fake.local.rows["approach"]
+    fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=5000)])
+    assert w.lost(fake, row) == ""
+    sent = time.monotonic()
+    fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=5100)])
+    assert w.lost(fake, row, sent) == ""     # still the same process: its cycles go on
+    fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=40)])
+    assert w.lost(fake, row, sent) == "qarm"  # counted from 0 again: respawned, the motion is lost
+    assert w.lost(fake, row, time.monotonic()) == ""   # a call sent to the new process is fine

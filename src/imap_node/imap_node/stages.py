@@ -67,10 +67,10 @@ def run(a, s, watch) -> str | Pause:
         return Pause("step")
     call, seconds = s.call, time.monotonic() - s.call.sent
     if not call.future.done():
-        lost = watch.lost(a, row)
+        lost = watch.lost(a, row, call.sent)
         if lost:
             return give_up(a, s, row, "imap::module_lost", f"{lost} was lost during {row.request} "
-                           f"(no sign of life for {watch.silent(lost):.1f} s)", seconds)
+                           f"(restarted, or no sign of life for {watch.silent(lost):.1f} s)", seconds)
         late = watch.overdue(a, call)
         if late:
             watch.cancel(a, call)

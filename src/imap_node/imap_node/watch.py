@@ -51,23 +51,33 @@ class Watch:
         self.names = names                # module parameter -> instance name
         now = time.monotonic()
         self.seen = {m: (None, now) for m in MODULES}
+        self.restarted = {}               # module -> when its genom_state showed a new process
+
+    @staticmethod
+    def _cycles(msg) -> int:
+        return sum(t.cycles for t in msg.tasks) if msg is not None else 0
 
     def _update(self, a):
         now = time.monotonic()
         for m, (msg, _) in self.seen.items():
             latest = a.read(f"life_{m}")
             if latest is not None and latest is not msg:
+                if self._cycles(latest) < self._cycles(msg):   # its tasks counted from 0 again: a new
+                    self.restarted[m] = now                     # process (respawned), its requests lost
                 self.seen[m] = (latest, now)
 
     def silent(self, name: str) -> float:
         m = next(k for k, v in self.names.items() if v == name)
         return time.monotonic() - self.seen[m][1]
 
-    def lost(self, a, row) -> str:
-        """The instance name of a module the row needs that shows no sign of life ("" if none)."""
+    def lost(self, a, row, since: float | None = None) -> str:
+        """The instance name of a module the row needs that shows no sign of life, or that was
+        restarted after `since` (a call sent then is lost with its process) ("" if none)."""
         self._update(a)
         module, now = self.clients[row.client], time.monotonic()
         for m in (module,) + DRIVES.get(module, ()):
+            if since is not None and self.restarted.get(m, -1.0) > since:
+                return self.names[m]
             last = self.seen[m][1]
             heard = max(t for k, (_, t) in self.seen.items() if k != m)   # the others' latest sign of life
             if now - last > LOST_AFTER and heard - last > LOST_AFTER:
