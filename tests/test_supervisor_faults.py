@@ -74,7 +74,11 @@ def test_qarm_killed_during_the_approach_ends_the_task_with_module_lost_and_the_
         task = client.call_async(PickAndPlace, "/imap/pick_and_place", object_id="soup_can",
                                  support_id="kitchen_table", target=_pose(0.0, 1.75, 0.72), seed=1)
         _wait_for(states, task, "approach")
-        time.sleep(0.3)   # the arm is on its way to the can
+        from sensor_msgs.msg import JointState
+
+        q0 = np.array(client.latest(JointState, "/qarm/state").position)
+        client.latest(JointState, "/qarm/state", timeout=60,   # the arm is on its way to the can
+                      where=lambda m: np.abs(np.array(m.position) - q0).max() > 1e-3)
         os.kill(_pid(robot, "qarm"), signal.SIGKILL)
         killed = time.monotonic()
         reply = client.wait(task, 30)
