@@ -5,7 +5,7 @@ The thesis' operators: plan_grasp GP_op, plan_grasp_set SG_op, plan_path PP_op, 
 SP_op, check_compatibility CT_op, decompose OD_op, plan_double_grasp IGP_op.
 
 Each activity waits (Pause) until ObjMod's poster holds the objects its request names, then its
-codel converts the request to arrays (the world model: world.py), makes one call of a plain
+codel converts the request to arrays (inputs.py, the world model: world.py), makes one call of a plain
 function (planner, motions, placements, compatibility, decomposition) and converts the result
 to the reply (msgs.py). The plain functions raise imap_core's NamedError: the kit replies with it as
 it does with a GenomError (a name the request `throws`).
@@ -19,7 +19,7 @@ import numpy as np
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
-from genom import ETHER, Activity, BadInput, Component, GenomError, Input, Pause, Poster, Task, convert
+from genom import ETHER, Activity, BadInput, Component, GenomError, Input, Poster, Task, convert
 from imap_interfaces.msg import Grasp, ObjectModel as ObjectModelMsg, Objects
 from imap_interfaces.srv import (CheckCompatibility, Decompose, PlanDoubleGrasp, PlanGrasp, PlanGraspSet, PlanPath,
                                  Regrasp, StablePlacements)
@@ -27,7 +27,7 @@ from imap_core.friction import DEFAULT_FRICTION
 from imap_robots import fingertip_placement, joint_state, load
 from imap_robots.scene import Scene
 
-from . import decomposition, motions, path_planning, placements, regrasp as rg
+from . import decomposition, inputs, motions, path_planning, placements, regrasp as rg
 from .checks import check, check_decompose, check_double, check_path, check_regrasp, object_given
 from .compatibility import placing_configuration
 from .double_grasp import plan_double, too_small
@@ -37,76 +37,19 @@ from .planner import with_linf
 from .world import WorldModel
 
 SET_SIZE = 20
-WORLD_WAIT = 5.0   # s a request waits for ObjMod's poster to hold the objects it names (a graph just started)
 
 
 def init(m):
     return SimpleNamespace(world=WorldModel(), graphs=rg.Graphs())
 
 
-
-def waiting(*fields):
-    """The start codel: Pause until the poster holds the objects named by the request's `fields`
-    (or WORLD_WAIT s passed: the request then says which is unknown), then plan."""
-    def start(a):
-        since = a.local.__dict__.setdefault("since", time.monotonic())
-        objects = a.read("objects")
-        have = {o.id for o in objects.objects} if objects else set()
-        if all(getattr(a.req, f) in have for f in fields if getattr(a.req, f)) or time.monotonic() - since > WORLD_WAIT:
-            return "plan"
-        return Pause("start")
-    return start
-
-
-def _known(objs, object_id) -> None:
-    if object_id not in objs:
-        raise GenomError("gp::unknown_object", f"no object {object_id!r} on /objmod/objects (known: {sorted(objs)})")
-
-
-def _target(a, objs, object_id, mesh=None, pose=None):
-    """(planning model, repair note, 4x4 pose) of the request's object: ObjMod's (by id, taken
-    out of `objs`) or the request's mesh at `pose`."""
-    if not object_id:
-        model, note = a.ids.world.mesh_model(*convert.mesh_arrays(mesh))
-        return model, note, (np.eye(4) if pose is None else convert.pose_matrix(pose))
-    _known(objs, object_id)
-    o = objs.pop(object_id)
-    return (*a.ids.world.model(o), o.pose)
-
-
-def _current(a, robot, msg=None):
-    """The robot's configuration: `msg`'s joints over the current state (/qarm/state)."""
-    state = a.read("state")
-    q = robot.neutral()
-    if state is not None:
-        try:
-            q = convert.configuration(robot, state)
-        except ValueError:
-            pass  # a state of another end effector
-    if msg is not None and msg.name:
-        try:
-            q = convert.configuration(robot, msg, q)
-        except ValueError as e:
-            raise BadInput(str(e)) from None
-    return q
-
-
-def _base(a, robot):
-    """The base pose of the current state, None if there is none (or it is another robot's)."""
-    state = a.read("state")
-    try:
-        return None if state is None else convert.configuration(robot, state)[robot.base_idx]
-    except ValueError:
-        return None
-
-
 def _search(a, collect):
     """GP_op / SG_op's search: (robot, model, pose, world, grasps, friction)."""
     r = a.req
     objs = a.ids.world.update(a.read("objects"), r.obstacles)
-    model, note, pose = _target(a, dict(objs), r.object_id, r.mesh, r.pose)
+    model, note, pose = inputs.target(a, dict(objs), r.object_id, r.mesh, r.pose)
     robot = load(r.end_effector or "gripper3")
-    start = None if r.free_hand else _base(a, robot)
+    start = None if r.free_hand else inputs.base(a, robot)
     obstacles = [o.obstacle() for k, o in objs.items() if k != r.object_id]
     mu = r.friction or DEFAULT_FRICTION
     try:
@@ -131,7 +74,7 @@ def plan_grasp(a):
     robot, model, pose, objs, grasps, mu = _search(a, a.req.max_grasps or SET_SIZE)
     best = grasps[0]
     if a.req.plan_approach and not a.req.free_hand:  # the best grasp with an approach path
-        start = _current(a, robot)
+        start = inputs.current(a, robot)
         if not a.req.object_id:   # the request's object is an obstacle of the approach path
             objs.update(a.ids.world.extra([ObjectModelMsg(id="object", mesh=a.req.mesh, pose=a.req.pose)]))
         best, res = motions.approach_path(
@@ -158,7 +101,7 @@ def plan_grasp_set(a):
 def plan_path(a):
     r = a.req
     robot = load(r.end_effector or "gripper3")
-    start = _current(a, robot, r.start if r.start.name else None)
+    start = inputs.current(a, robot, r.start if r.start.name else None)
     goal = convert.configuration(robot, r.goal, start)
     for name, q in (("start", start), ("goal", goal)):
         bad = joint_state.limit_violations(robot, np.arange(len(q)), q)
@@ -167,7 +110,7 @@ def plan_path(a):
     objs = a.ids.world.update(a.read("objects"), r.obstacles)
     planners, fingers, in_tool, ends = a.ids.world.planners, start[robot.finger_idx], None, None
     if r.holding:
-        _known(objs, r.holding)
+        inputs.known(objs, r.holding)
         held = objs[r.holding]   # where ObjMod holds it, else where it is now relative to the tool
         in_tool = held.in_tool if held.in_tool is not None else np.linalg.inv(robot.frame_pose(start, "tool")) @ held.pose
         ends = planners.get(robot, {k: o for k, o in objs.items() if k != r.holding}, start, goal,
@@ -190,7 +133,7 @@ def stable_placements(a):
     r = a.req
     object_given(r)
     objs = a.ids.world.update(a.read("objects"))
-    model, _, _ = _target(a, dict(objs), r.object_id, r.mesh)
+    model, _, _ = inputs.target(a, dict(objs), r.object_id, r.mesh)
     support = objs.get(r.support_id)
     if support is None:
         raise GenomError("gp::unknown_support", f"no support {r.support_id!r} (known: "
@@ -212,7 +155,7 @@ def check_compatibility(a):
     r = a.req
     robot = load(r.grasp.end_effector or "gripper3")
     objs = a.ids.world.update(a.read("objects"))
-    _known(objs, r.object_id)
+    inputs.known(objs, r.object_id)
     held = objs.pop(r.object_id)
     if not r.grasp.configuration.name:
         raise BadInput("the grasp has no robot configuration (plan it with free_hand false)")
@@ -220,7 +163,7 @@ def check_compatibility(a):
     grasp_in_object = np.linalg.inv(held.pose) @ convert.pose_matrix(r.grasp.grasp_frame)
     scene = Scene(robot, [(k, o.solid, None, o.pose) for k, o in objs.items()],
                   attached=(r.object_id, held.bvh, None, np.linalg.inv(grasp_in_object)))
-    start_base = _current(a, robot)[robot.base_idx] if a.read("state") is not None else None
+    start_base = inputs.current(a, robot)[robot.base_idx] if a.read("state") is not None else None
     q, tool = placing_configuration(robot, scene, grasp_in_object, convert.pose_matrix(r.target),
                                     q_grasp[robot.finger_idx], seed=r.seed, start_base=start_base)
     a.rep.tool_frame = convert.pose_msg(tool)
@@ -234,7 +177,7 @@ def check_compatibility(a):
 def decompose(a):
     t0 = time.perf_counter()
     r = a.req
-    model, _, _ = _target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh)
+    model, _, _ = inputs.target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh)
     parts, a.rep.backend = decomposition.od_parts(model.mesh, r.method, r.axis, r.threshold)
     a.rep.parts, a.rep.volumes = meshes_msg(parts), [float(p.volume) for p in parts]
     a.rep.concavity = decomposition.concavity(model.mesh)
@@ -244,7 +187,7 @@ def decompose(a):
 
 def plan_double_grasp(a):
     r = a.req
-    model, _, pose = _target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh, r.pose)
+    model, _, pose = inputs.target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh, r.pose)
     giver = load(r.end_effector or "gripper3")
     receiver = load(r.second_end_effector or giver.end_effector)
     mu = r.friction or DEFAULT_FRICTION
@@ -266,7 +209,7 @@ def regrasp(a):
     """RG_op (thesis 2.1.7): the manipulation graph of gp_node.regrasp, from where the object rests."""
     r = a.req
     objs = a.ids.world.update(a.read("objects"))
-    _known(objs, r.object_id)
+    inputs.known(objs, r.object_id)
     held = objs.pop(r.object_id)
     supports = {k: o.world_vertices() for k, o in objs.items() if o.msg.support}
     if r.support_id and r.support_id not in supports:
@@ -279,7 +222,7 @@ def regrasp(a):
     near = (r.near.x, r.near.y) if (r.near.x or r.near.y) else None
     try:
         steps, counts = rg.plan(graph, held.pose, supports, target, r.support_id, near, r.time_budget,
-                                _base(a, robot))
+                                inputs.base(a, robot))
     except rg.NoRegrasp as e:
         regrasp_counts(a.rep, e.counts)
         raise GenomError(e.name, e.detail) from None
@@ -292,7 +235,7 @@ def regrasp(a):
 
 
 def _codels(plan, *fields):
-    return {"start": waiting(*fields), "plan": plan}
+    return {"start": inputs.waiting(*fields), "plan": plan}
 
 
 component = Component(

@@ -4,23 +4,18 @@ Sampling-based planning with OMPL: RRTConnect (bidirectional RRT) by default, or
 roadmap is learnt per scene and reused by later queries (roadmap.py; the thesis' PRM / visibility
 PRM: OMPL 2's Python bindings have no SPARS).
 
-The motion between two configurations (an edge) is the one the robot executes (xarm with
-`joint_space`, qarm): the differential-drive base turns, drives straight and turns with the arm as
-it was (it cannot slide sideways), then the arm moves in joint space. OMPL's state space is the
-arm's 6 joints (the base stays where it is: short motions near a table) or the base pose plus the
-arm (9 dimensions); a custom motion validator checks every edge as that base-then-arm motion, so
-the path OMPL returns, its shortcuts included, is what is executed. Fingers keep their start
-values. Validity is coal collision of the pinocchio geometry model (robot, obstacles, a held
-object: imap_robots.scene), the configurations of a motion checked in one batch on THREADS threads.
-RRTConnect checks at RESOLUTION and its path is re-checked at DENSE_RESOLUTION; PRM checks its
-roadmap, its queries and its shortcuts at DENSE_RESOLUTION.
+OMPL's state space is the arm's 6 joints (the base stays where it is: short motions near a
+table) or the base pose plus the arm (9 dimensions); a custom motion validator checks every edge
+as the motion the robot executes (validity.py: base turn-drive-turn, then the arm in joint
+space), so the path OMPL returns, its shortcuts included, is what is executed. Fingers keep their
+start values. RRTConnect checks at RESOLUTION and its path is re-checked at DENSE_RESOLUTION; PRM
+checks its roadmap, its queries and its shortcuts at DENSE_RESOLUTION. plan_with_ends adds the
+straight end segments (motions.py) around the planned middle.
 """
 from __future__ import annotations
 
-import os
 import time
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 from ompl import base as ob
@@ -28,16 +23,14 @@ from ompl import geometric as og
 from ompl import util as ou
 
 from imap_core.errors import NamedError
-from imap_robots.base import turn_drive_turn, wrap
+from imap_robots.base import wrap
 
 from .roadmap import Roadmap
+from .validity import DENSE_RESOLUTION, RESOLUTION, Checker, edge
 
-RESOLUTION = 0.02        # rad (joints, heading) and m (base) between checked configurations
-DENSE_RESOLUTION = 0.01
 PLANNERS = ("rrt_connect", "prm")
 PRM_LEARN = 1.0          # s a PRM query may spend learning before RRTConnect answers it
 PRM_NEIGHBOURS = 5       # roadmap connections tried per new milestone (OMPL's default: 10)
-THREADS = min(2, os.cpu_count() or 1)   # collision checks of a motion share this many threads
 BASE_STILL = (1e-3, 1e-3)   # m, rad: a goal base this close to the start's is not a base motion
 ou.setLogLevel(ou.LOG_WARN)
 # OMPL 2 seeds its random generators once per process (it refuses a new seed once any exists):
@@ -60,88 +53,6 @@ class PathResult:
     @property
     def length(self) -> float:
         return float(np.linalg.norm(np.diff(self.path, axis=0), axis=1).sum())
-
-
-def edge(robot, qa, qb, step: float = RESOLUTION) -> np.ndarray:
-    """(K, nq) configurations along the motion qa -> qb, qa excluded, qb included: base legs
-    (turn, drive, turn; arm as in qa), then the arm (and fingers) linearly in joint space."""
-    qa, qb = np.asarray(qa, float), np.asarray(qb, float)
-    b = robot.base_idx
-    out, q = [], qa
-    if np.abs(qb[b] - qa[b]).max() > 1e-9:
-        for pose in turn_drive_turn(qa[b], qb[b])[1:]:
-            nxt = q.copy()
-            nxt[b] = pose
-            out.append(_line(q, nxt, step))
-            q = nxt
-    if np.abs(qb - q).max() > 1e-12:
-        out.append(_line(q, qb, step))
-    return np.concatenate(out) if out else qb[None].copy()
-
-
-def _line(qa, qb, step):
-    n = max(1, int(np.ceil(np.abs(qb - qa).max() / step)))
-    s = np.arange(1, n + 1)[:, None] / n
-    return qa + s * (qb - qa)
-
-
-@lru_cache(maxsize=4096)
-def _coarse_to_fine(n: int) -> np.ndarray:
-    """0..n-1 coarse to fine: every 2^k-th (the largest k first), then every 2^(k-1)-th, ..."""
-    order, seen = [], np.zeros(n, bool)
-    stride = 1 << max(0, n.bit_length() - 1)
-    while stride:
-        for i in range(stride - 1, n, stride):
-            if not seen[i]:
-                seen[i] = True
-                order.append(i)
-        stride //= 2
-    return np.array(order, dtype=np.int64)
-
-
-class Checker:
-    """State and motion validity of one scene, batched: the configurations of a motion are checked
-    in one call of pinocchio's broadphase (coal's dynamic AABB tree), in C++."""
-
-    def __init__(self, robot, scene, threads: int = THREADS):
-        import pinocchio as pin
-
-        self.robot, self.scene, self.threads = robot, scene, threads
-        self.pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(robot.model, scene.geom, threads)
-        self._check = pin.computeCollisionsInParallel
-        self.data = scene.data()
-        self.checks = 0
-
-    def all_free(self, configs) -> bool:
-        """Every configuration of (K, nq) `configs` is free (stops at the first collision)."""
-        configs = np.asarray(configs, float)
-        self.checks += len(configs)
-        threads = self.threads if len(configs) > 16 else 1
-        return not self._check(threads, self.pool, np.asfortranarray(configs.T), True, True).any()
-
-    def free(self, q) -> bool:
-        return self.all_free(np.asarray(q, float)[None])
-
-    def motion_free(self, qa, qb, step: float = RESOLUTION, both_ways: bool = False) -> bool:
-        """The motion qa -> qb (and qb -> qa) is free at `step`. Its configurations are checked
-        coarse to fine (the same set, reordered): a colliding edge is refuted after a few."""
-        confs = edge(self.robot, qa, qb, step)
-        if both_ways:
-            confs = np.concatenate([confs, edge(self.robot, qb, qa, step)])
-        return self.all_free(confs[_coarse_to_fine(len(confs))])
-
-    def path_free(self, path, step: float = DENSE_RESOLUTION):
-        """None if every edge of the path is free at `step`, else (edge index, colliding pairs)."""
-        for k, (qa, qb) in enumerate(zip(path[:-1], path[1:])):
-            confs = edge(self.robot, qa, qb, step)
-            if not self.all_free(confs):
-                hit = next(q for q in confs if not self.free(q))
-                return k, self.scene.collisions(hit, self.data, stop_at_first=False)
-        return None
-
-    def colliding(self, q) -> str:
-        pairs = self.scene.collisions(q, self.data, stop_at_first=False)
-        return ", ".join(f"{a} - {b}" for a, b in pairs) or "(within coal's tolerance of contact)"
 
 
 class _Space:

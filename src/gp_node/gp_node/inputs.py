@@ -1,0 +1,68 @@
+"""What gP's codels read, as arrays: the objects a request names (ObjMod's poster through the
+world model, world.py; or the request's own mesh) and the robot's configuration (/qarm/state,
+the request's joints over it). The start codel `waiting` lets a request wait for ObjMod's poster.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from genom import BadInput, GenomError, Pause, convert
+
+WORLD_WAIT = 5.0   # s a request waits for ObjMod's poster to hold the objects it names (a graph just started)
+
+
+def waiting(*fields):
+    """The start codel: Pause until the poster holds the objects named by the request's `fields`
+    (or WORLD_WAIT s passed: the request then says which is unknown), then plan."""
+    def start(a):
+        since = a.local.__dict__.setdefault("since", time.monotonic())
+        objects = a.read("objects")
+        have = {o.id for o in objects.objects} if objects else set()
+        if all(getattr(a.req, f) in have for f in fields if getattr(a.req, f)) or time.monotonic() - since > WORLD_WAIT:
+            return "plan"
+        return Pause("start")
+    return start
+
+
+def known(objs, object_id) -> None:
+    if object_id not in objs:
+        raise GenomError("gp::unknown_object", f"no object {object_id!r} on /objmod/objects (known: {sorted(objs)})")
+
+
+def target(a, objs, object_id, mesh=None, pose=None):
+    """(planning model, repair note, 4x4 pose) of the request's object: ObjMod's (by id, taken
+    out of `objs`) or the request's mesh at `pose`."""
+    if not object_id:
+        model, note = a.ids.world.mesh_model(*convert.mesh_arrays(mesh))
+        return model, note, (np.eye(4) if pose is None else convert.pose_matrix(pose))
+    known(objs, object_id)
+    o = objs.pop(object_id)
+    return (*a.ids.world.model(o), o.pose)
+
+
+def current(a, robot, msg=None):
+    """The robot's configuration: `msg`'s joints over the current state (/qarm/state)."""
+    state = a.read("state")
+    q = robot.neutral()
+    if state is not None:
+        try:
+            q = convert.configuration(robot, state)
+        except ValueError:
+            pass  # a state of another end effector
+    if msg is not None and msg.name:
+        try:
+            q = convert.configuration(robot, msg, q)
+        except ValueError as e:
+            raise BadInput(str(e)) from None
+    return q
+
+
+def base(a, robot):
+    """The base pose of the current state, None if there is none (or it is another robot's)."""
+    state = a.read("state")
+    try:
+        return None if state is None else convert.configuration(robot, state)[robot.base_idx]
+    except ValueError:
+        return None
