@@ -3,12 +3,17 @@ mass properties taken as ObjMod published them; and imap_core's mesh check count
 defective edge. In-process, no graph."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import trimesh
 
+from gp_node import node as gp
 from gp_node.world import WorldModel
 from imap_core.mesh_check import checked_mesh, defective_edges
 from imap_interfaces.msg import Objects
+from imap_interfaces.srv import PlanGraspSet
+from imap_robots import collision
 from objmod_node import model as objmod_model
 from objmod_node.msgs import MessageCache
 
@@ -37,6 +42,43 @@ def test_a_second_request_on_the_same_object_does_not_rebuild_its_model():
     new_model, _ = world.model(rebuilt["box"])
     assert world.builds == 2 and new_model is not model
     assert np.isclose(np.ptp(new_model.mesh.vertices[:, 0]), 0.06)
+
+
+def _sg_op(world, objects):
+    """gP's SG_op codel on an in-process world model (no graph): a hand-alone grasp set of the box."""
+    req = PlanGraspSet.Request(object_id="box", free_hand=True, max_grasps=1000)   # every candidate
+    a = SimpleNamespace(req=req, rep=PlanGraspSet.Response(), ids=SimpleNamespace(world=world),
+                        read={"objects": objects, "state": None}.get, write=lambda name, msg: None)
+    gp.plan_grasp_set(a)
+    return a.rep
+
+
+def test_a_second_request_on_the_same_world_does_not_rebuild_the_obstacle_geometry(monkeypatch):
+    built = []   # every coal BVH or hull made from a mesh
+    for name in ("mesh_bvh", "solid"):
+        make = getattr(collision, name)
+        monkeypatch.setattr(collision, name, lambda v, f, make=make: built.append(len(f)) or make(v, f))
+    box = trimesh.creation.box((0.05, 0.05, 0.12))
+    wall_mesh = trimesh.creation.box((0.02, 0.4, 0.4))
+    obj = objmod_model.build("box", "box:0.05,0.05,0.12", box.vertices, box.faces)
+    far, near = np.eye(4), np.eye(4)
+    far[:3, 3], near[:3, 3] = (0.5, 0.0, 0.0), (0.045, 0.0, 0.0)   # near: in the way of most grasps
+    wall = objmod_model.build("wall", "box:0.02,0.4,0.4", wall_mesh.vertices, wall_mesh.faces, far, fixed=True)
+    world = WorldModel()
+    first = _sg_op(world, poster(obj, wall))
+    assert first.grasps and world.obstacle_builds == 1 and len(built) == 2    # the box's BVH, the wall's
+    geometry = world.objects["wall"].geometry
+    again = _sg_op(world, poster(obj, wall))
+    assert world.obstacle_builds == 1 and len(built) == 2 and world.objects["wall"].geometry is geometry
+    assert [g.grasp_frame for g in again.grasps] == [g.grasp_frame for g in first.grasps]
+    # moved (same revision): the geometry is placed at its new pose, not rebuilt
+    moved = _sg_op(world, poster(obj, wall.moved(near)))
+    assert world.obstacle_builds == 1 and len(built) == 2 and world.objects["wall"].geometry is geometry
+    assert moved.counts.collision_free < first.counts.collision_free              # it is where it was moved
+    # a new mesh (a new revision): rebuilt
+    _sg_op(world, poster(obj, objmod_model.build("wall", "box:0.02,0.4,0.4", wall_mesh.vertices,
+                                                 wall_mesh.faces, far, fixed=True)))
+    assert world.obstacle_builds == 2 and len(built) == 3 and world.objects["wall"].geometry is not geometry
 
 
 def test_a_request_mesh_is_checked_and_built_once():

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import coal
 import numpy as np
-import trimesh
+
+from .obstacles import placed
 
 TOL = 1e-9                                  # m: a contact closer than this is left to coal
 CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)] + [[0, 0, 0]], float)
@@ -21,18 +22,11 @@ COLLIDES, UNKNOWN, FREE = -1, 0, 1
 
 
 class ConvexObstacles:
-    """The obstacles [(name, vertices, faces, 4x4 pose)] as face planes in the world."""
+    """The obstacles' hull face planes in the world (obstacles.placed: (name, vertices, faces,
+    4x4 pose), or (name, ObstacleGeometry, None, pose) built once)."""
 
     def __init__(self, obstacles):
-        self.planes = []                    # (normals (F, 3), offsets (F,), convex)
-        for _, v, f, pose in obstacles:
-            mesh = trimesh.Trimesh(v, f, process=False)
-            hull = mesh.convex_hull
-            hull.apply_transform(np.asarray(pose, float))
-            n = hull.face_normals
-            d = np.einsum("ij,ij->i", n, hull.vertices[hull.faces[:, 0]])
-            _, keep = np.unique(np.round(np.c_[n, d], 9), axis=0, return_index=True)  # coplanar triangles
-            self.planes.append((n[keep], d[keep], bool(mesh.is_convex)))
+        self.planes = [(*g.planes(pose), g.convex) for _, g, pose in placed(obstacles)]   # (normals, offsets, convex)
 
     def states(self, shapes, poses: np.ndarray) -> np.ndarray:
         """(N,) COLLIDES, UNKNOWN or FREE of every obstacle, for hand geometries `shapes` (coal

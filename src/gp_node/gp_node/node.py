@@ -50,7 +50,7 @@ def _search(a, collect):
     model, note, pose = inputs.target(a, dict(objs), r.object_id, r.mesh, r.pose)
     robot = load(r.end_effector or "gripper3")
     start = None if r.free_hand else inputs.base(a, robot)
-    obstacles = [o.obstacle() for k, o in objs.items() if k != r.object_id]
+    obstacles = a.ids.world.obstacles(objs, but=r.object_id)
     mu = r.friction or DEFAULT_FRICTION
     try:
         grasps, counts, parts = plan_by_parts(robot, model, pose, obstacles, method=r.decomposition,

@@ -17,7 +17,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import trimesh
 
 from imap_core.inertia import Inertia, inertia
 from imap_robots import collision
@@ -28,6 +27,7 @@ from .force_closure import li_force_closure, primitive_wrenches
 from .frames import grasp_frames, support_frame_batches
 from .hand_obstacles import COLLIDES, UNKNOWN
 from .l1_batch import l1_qualities
+from .obstacles import placed
 from .quality import facet_penalty, linf_quality
 from .raycast import Caster
 from .reach import HandChecker, arm_frames, base_placements, clear_bases, reach
@@ -150,7 +150,8 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
          seed: int = 0, collect: int = 20, friction: float = 0.5, time_budget: float = 0.0,
          start=None, m: int = 8, later: bool = True, part: ObjectModel | None = None
          ) -> tuple[list[Grasp], Counts]:
-    """Grasps of `obj` at `object_pose` among `obstacles` [(name, v, f, pose)], best first.
+    """Grasps of `obj` at `object_pose` among `obstacles` [(name, v, f, pose)] (or their geometry
+    built once: (name, obstacles.ObstacleGeometry, None, pose)), best first.
 
     As Alg. 7: candidates are taken in generation order (mass centre first, least tilted first)
     through the filters until `collect` grasps pass them all (or the time budget runs out); their
@@ -193,15 +194,15 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
         sec["force_closure"] += tc - tb
         if not len(c.valid):
             continue
-        if hand is None:                            # collision structures, once per plan
-            shapes = [(name, collision.mesh_bvh(v, f), p) for name, v, f, p in obstacles]
+        if hand is None:      # the obstacles placed (their geometry built once: obstacles.py), scratch data
+            shapes = placed(obstacles)
             hand = HandChecker(robot, [(obj.bvh, collision.transform(pose))] +
-                               [(shape, collision.transform(p)) for _, shape, p in shapes], obstacles)
-            concave = [(trimesh.Trimesh(v, f, process=False), p) for (_, v, f, p), (_, _, convex)
-                       in zip(obstacles, hand.convex.planes) if not convex]
+                               [(g.bvh, collision.transform(p)) for _, g, p in shapes],
+                               [(n, g, None, p) for n, g, p in shapes])
+            concave = [(g.mesh, p) for _, g, p in shapes if not g.convex]
             if not free_hand:
                 skip = {"object": list(robot.finger_names)}
-                scene = Scene(robot, [(n, g, None, p) for n, g, p in shapes] +
+                scene = Scene(robot, [(n, g.bvh, None, p) for n, g, p in shapes] +
                               [("object", obj.bvh, None, pose)], skip)
                 data = scene.data()
                 bases = base_placements((pose @ np.append(obj.inertia.center, 1))[:3], rng, start=start)

@@ -1,6 +1,7 @@
 """gP's world model (pinocchio's rule applied to the world: describe once, scratch data per
-query): ObjMod's objects (/objmod/objects) converted, and their planning models, BVHs, hulls
-and path-planning scenes built, once per (id, revision); a new poster only moves them. ObjMod
+query): ObjMod's objects (/objmod/objects) converted, and their planning models, obstacle
+geometry (BVHs, hulls: obstacles.py) and path-planning scenes built, once per (id, revision); a
+new poster only moves them (a query places the geometry at the poster's pose). ObjMod
 checked the meshes and published their mass properties: gP takes both as they are. A request's
 inline mesh or extra obstacles have no revision: their key is a digest of their arrays.
 """
@@ -18,6 +19,7 @@ from imap_core.mesh_check import checked_mesh
 from imap_robots import collision
 from imap_robots.scene import Scene
 
+from .obstacles import ObstacleGeometry
 from .path_planning import PathPlanner
 from .planner import ObjectModel
 
@@ -39,6 +41,7 @@ class WorldObject:
         self.vertices, self.faces = vertices, faces
         self.key = (self.id, self.revision) if self.revision else digest(vertices, faces)
         self.msg = msg
+        self.geometry = None   # its ObstacleGeometry, built by WorldModel.obstacles when first needed
         self.place(msg)
 
     def place(self, msg) -> None:
@@ -66,12 +69,13 @@ class WorldObject:
 
 
 class WorldModel:
-    """ObjMod's world as gP plans in it; `builds` counts the planning models built."""
+    """ObjMod's world as gP plans in it; `builds` counts the planning models built,
+    `obstacle_builds` the obstacle geometries."""
 
     def __init__(self, keep_planners: int = 4):
         self.objects: dict[str, WorldObject] = {}
         self.models: dict = {}          # WorldObject.key or digest -> (ObjectModel, note)
-        self.builds = 0
+        self.builds = self.obstacle_builds = 0
         self.planners = Planners(keep_planners)
 
     def update(self, poster, extra=()) -> dict[str, WorldObject]:
@@ -97,6 +101,20 @@ class WorldModel:
             o = WorldObject(m)
             if len(o.vertices) and len(o.faces):
                 out[o.id or f"obstacle{first + k}"] = o
+        return out
+
+    def obstacles(self, world: dict, but: str = "") -> list:
+        """The objects of `world` but `but` as the grasp planner's obstacles (name,
+        ObstacleGeometry, None, 4x4 pose): each object's geometry built once (per (id, revision)
+        for the poster's, per request for a request's extra obstacles), placed at its pose."""
+        out = []
+        for k, o in world.items():
+            if k == but:
+                continue
+            if o.geometry is None:
+                o.geometry = ObstacleGeometry(o.vertices, o.faces, o.bvh)
+                self.obstacle_builds += 1
+            out.append((k, o.geometry, None, o.pose))
         return out
 
     def model(self, o: WorldObject) -> tuple[ObjectModel, str]:
