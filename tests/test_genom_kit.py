@@ -283,6 +283,31 @@ def test_an_activity_waits_for_a_poster_value_with_a_deadline(demo_graph, client
     assert client.wait(watch, 10).success
 
 
+def test_wait_poster_past_its_deadline_gives_the_last_value_to_on_timeout():
+    """In-process, no graph: the codel's choice (go on, or its module's exception) at the deadline."""
+    from types import SimpleNamespace
+
+    from genom.context import RunningActivity
+
+    inputs = {}
+    node = SimpleNamespace(get_clock=lambda: SimpleNamespace(now=lambda: SimpleNamespace(to_msg=lambda: None)))
+    module = SimpleNamespace(ids=None, data_lock=None, node=node, read=inputs.get)
+    a = RunningActivity(module, next(s for s in demo.services if s.name == "watch"), 1, None, None, [])
+    assert a.wait_poster("value", timeout=-1.0, on_timeout=lambda m: ("late", m)) == ("late", None)
+    inputs["value"] = Float64(data=-1.0)
+    positive = lambda m: m.data > 0   # noqa: E731
+    assert a.wait_poster("value", positive, timeout=-1.0, on_timeout=lambda m: m) is inputs["value"]
+
+    def unknown(m):
+        raise GenomError("demo::unknown", f"{m.data}")
+    with pytest.raises(GenomError, match="demo::unknown"):
+        a.wait_poster("value", positive, timeout=-1.0, on_timeout=unknown)
+    with pytest.raises(GenomError, match="genom::timeout"):
+        a.wait_poster("value", positive, timeout=-1.0)
+    inputs["value"] = Float64(data=2.0)
+    assert a.wait_poster("value", positive, timeout=-1.0, on_timeout=unknown) is inputs["value"]
+
+
 def _peer():
     from ament_index_python.packages import get_package_prefix
 

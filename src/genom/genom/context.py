@@ -90,9 +90,11 @@ class RunningActivity(Context):
         return future.result()
 
     def wait_poster(self, name: str, until: Callable = lambda msg: True, timeout: float = 5.0,
-                    state: str | None = None):
+                    state: str | None = None, on_timeout: Callable | None = None):
         """Codel helper: `Pause(state)` until input port `name` holds a value for which `until(value)`
-        is true, then return that value; raises `genom::timeout` after `timeout` s."""
+        is true, then return that value. After `timeout` s: `on_timeout(value)` is returned if
+        given (`value`: the last one received, None if none; it may raise the module's own
+        exception), else `genom::timeout` is raised."""
         state = state or self.state
         key = ("poster", name, state)
         deadline = self._waits.setdefault(key, time.monotonic() + timeout)
@@ -102,6 +104,8 @@ class RunningActivity(Context):
             return value
         if time.monotonic() > deadline:
             del self._waits[key]
+            if on_timeout is not None:
+                return on_timeout(value)
             raise GenomError("genom::timeout", f"no suitable value on input {name!r} in {timeout:g} s"
                              + ("" if value is not None else " (nothing received)"))
         return Pause(state)

@@ -4,8 +4,6 @@ the request's joints over it). The start codel `waiting` lets a request wait for
 """
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from genom import BadInput, GenomError, Pause, convert
@@ -17,12 +15,12 @@ def waiting(*fields):
     """The start codel: Pause until the poster holds the objects named by the request's `fields`
     (or WORLD_WAIT s passed: the request then says which is unknown), then plan."""
     def start(a):
-        since = a.local.__dict__.setdefault("since", time.monotonic())
-        objects = a.read("objects")
-        have = {o.id for o in objects.objects} if objects else set()
-        if all(getattr(a.req, f) in have for f in fields if getattr(a.req, f)) or time.monotonic() - since > WORLD_WAIT:
+        names = {getattr(a.req, f) for f in fields} - {""}
+        if not names:
             return "plan"
-        return Pause("start")
+        objects = a.wait_poster("objects", lambda m: names <= {o.id for o in m.objects}, WORLD_WAIT,
+                                on_timeout=lambda m: m)
+        return objects if isinstance(objects, Pause) else "plan"
     return start
 
 

@@ -10,7 +10,6 @@ stop) and, if the object is held, puts it back; so does a failure after the atta
 """
 from __future__ import annotations
 
-import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -56,7 +55,7 @@ def check(c):
 
 def start(a):
     s, r = a.local, a.req
-    s.rows, s.call, s.since = stages.table(PICK_AND_PLACE), None, time.monotonic()
+    s.rows, s.call = stages.table(PICK_AND_PLACE), None
     s.watch = Watch({c.name: c.service.split("/")[1].strip("{}") for c in CLIENTS},
                     {m: getattr(a.params, m) for m in MODULES})
     s.state = "placements" if r.support_id else "grasps"
@@ -67,12 +66,14 @@ def start(a):
 
 def world(a):
     """Wait (briefly) until ObjMod's world has the object."""
-    s, objects = a.local, a.read("objects")
-    ids = [o.id for o in objects.objects] if objects else []
-    if a.req.object_id not in ids:
-        if time.monotonic() - s.since < WORLD_WAIT:
-            return Pause("world")
+    def unknown(objects):
+        ids = [o.id for o in objects.objects] if objects else []
         raise GenomError("imap::unknown_object", f"no object {a.req.object_id!r} on /objmod/objects ({ids})")
+    s = a.local
+    objects = a.wait_poster("objects", lambda m: a.req.object_id in {o.id for o in m.objects}, WORLD_WAIT,
+                            on_timeout=unknown)
+    if isinstance(objects, Pause):
+        return objects
     s.t.world = objects
     s.t.start, s.begun = s.t.obj().pose, True
     a.ids.state = ImapState(task="pick_and_place", state=s.state, calls=[])
