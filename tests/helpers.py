@@ -14,6 +14,15 @@ from rclpy.node import Node
 from genom.module import POSTER_QOS as LATCHED   # the posters' QoS, as the kit declares it
 
 
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def scene_graph(scene: str, *extra: str, timeout: float = 90.0) -> "Graph":
+    """The IMAP graph (graphs/imap.yaml) with ObjMod's world from `scene` (a scenes/ file)."""
+    return Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "-p", f"objmod.scene:={scene}", *extra,
+                 timeout=timeout)
+
+
 class Graph:
     """`imap up GRAPH` in its own process group; ready when it prints 'ready'."""
 

@@ -1,7 +1,6 @@
 """gP's motion operators across processes: the IMAP graph (qarm, xarm, fingm, gp, objmod with the
 kitchen scene) brought up by `imap up`; /gp/plan_path, /gp/stable_placements, refusals."""
 import math
-import os
 
 import numpy as np
 import pytest
@@ -10,19 +9,16 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from dense_check import Independent
-from helpers import Graph
+from helpers import scene_graph
 from imap_interfaces.msg import Objects
 from imap_interfaces.srv import CheckCompatibility, PlanGrasp, PlanPath, StablePlacements
 from genom import convert
 from imap_robots import load
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-
 
 @pytest.fixture(scope="module")
 def imap_graph():
-    with Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "-p", "objmod.scene:=scenes/kitchen.yaml",
-               timeout=90) as g:
+    with scene_graph("scenes/kitchen.yaml") as g:
         yield g
 
 

@@ -2,13 +2,15 @@
 
 `imap list --gen gp` prints its declaration (the GenoM .gen text, rendered from `component`).
 The thesis' operators: plan_grasp GP_op, plan_grasp_set SG_op, plan_path PP_op, stable_placements
-SP_op, check_compatibility CT_op, decompose OD_op, plan_double_grasp IGP_op.
+SP_op, check_compatibility CT_op, decompose OD_op, plan_double_grasp IGP_op, regrasp RG_op.
 
-Each activity waits (Pause) until ObjMod's poster holds the objects its request names, then its
-codel converts the request to arrays (inputs.py, the world model: world.py), makes one call of a plain
-function (planner, motions, placements, compatibility, decomposition) and converts the result
-to the reply (msgs.py). The plain functions raise imap_core's NamedError: the kit replies with it as
-it does with a GenomError (a name the request `throws`).
+Each activity waits (Pause, the kit's wait_poster) until ObjMod's poster holds the objects its
+request names, then its codel converts the request to arrays (inputs.py; the world model, world.py,
+builds each object's planning model and obstacle geometry, obstacles.py, once per (id, revision)),
+makes one call of a plain function (planner, motions, path_planning, placements, compatibility,
+decomposition, regrasp) and converts the result to the reply (msgs.py). The plain functions
+raise imap_core's NamedError: the kit replies with it as it does with a GenomError (a name the
+request `throws`).
 """
 from __future__ import annotations
 
