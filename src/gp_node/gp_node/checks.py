@@ -9,6 +9,8 @@ from imap_robots import params as P
 from .nonconvex import METHODS
 from .path_planning import PLANNERS
 
+MAX_FACES = 500_000   # triangles (and vertices) of an inline mesh, as ObjMod's max_faces default
+
 
 def known_end_effector(name: str) -> None:
     if name not in ("", *P.END_EFFECTORS):
@@ -18,6 +20,18 @@ def known_end_effector(name: str) -> None:
 def object_given(r) -> None:
     if not r.object_id and not r.mesh.triangles:
         raise BadInput("no object: give object_id or a mesh")
+    check_meshes(r)
+
+
+def check_meshes(r) -> None:
+    """A request's inline meshes (its object's, its obstacles') within ObjMod's default mesh limit
+    (issue 14: a huge mesh is refused before any work)."""
+    meshes = [("mesh", r.mesh)] if hasattr(r, "mesh") else []
+    meshes += [(f"obstacles[{k}].mesh", o.mesh) for k, o in enumerate(getattr(r, "obstacles", []))]
+    for what, m in meshes:
+        if len(m.triangles) > MAX_FACES or len(m.vertices) > MAX_FACES:
+            raise BadInput(f"{what}: {len(m.triangles)} triangles, {len(m.vertices)} vertices "
+                           f"(at most {MAX_FACES} each)")
 
 
 def check(c):
@@ -28,6 +42,10 @@ def check(c):
     object_given(r)
     if r.decomposition not in ("", *METHODS):
         raise BadInput(f"unknown decomposition {r.decomposition!r} (one of {', '.join(METHODS)}, or none)")
+
+
+def check_placements(c):
+    check_meshes(c.req)
 
 
 def check_path(c):
@@ -41,6 +59,7 @@ def check_path(c):
         raise BadInput("no goal configuration")
     if len(r.goal.name) != len(r.goal.position) or len(r.start.name) != len(r.start.position):
         raise BadInput("joint names and positions differ in length")
+    check_meshes(r)
 
 
 def check_decompose(c):

@@ -28,7 +28,7 @@ from imap_robots import fingertip_placement, joint_state, load
 from imap_robots.scene import Scene
 
 from . import decomposition, motions, path_planning, placements, regrasp as rg
-from .checks import check, check_decompose, check_double, check_path, check_regrasp, object_given
+from .checks import check, check_decompose, check_placements, check_double, check_path, check_regrasp, object_given
 from .compatibility import placing_configuration
 from .double_grasp import plan_double, too_small
 from .msgs import counts_msg, grasp_msg, meshes_msg, path_msg, placement_msgs, regrasp_counts, step_msgs
@@ -315,7 +315,7 @@ component = Component(
                  throws=["unknown_object", "unknown_planner", "start_in_collision", "goal_in_collision",
                          "no_path"],
                  codels=_codels(plan_path, "holding")),
-        Activity("stable_placements", StablePlacements, task="planner",
+        Activity("stable_placements", StablePlacements, task="planner", validate=check_placements,
                  throws=["unknown_object", "unknown_support", "no_placement", "not_watertight",
                          "degenerate_mesh"],
                  codels=_codels(stable_placements, "object_id", "support_id")),

@@ -144,6 +144,8 @@ def check_track(c):
     traj = c.req.trajectory
     if not traj.points or len(traj.points) > MAX_POINTS:
         raise BadInput(f"{len(traj.points)} trajectory points (1 to {MAX_POINTS})")
+    if not traj.joint_names:
+        raise BadInput("no joint names")
     idx, _ = _target(c, traj.joint_names, traj.points[0].positions)
     for k, p in enumerate(traj.points):
         for what in ("velocities", "accelerations", "effort"):
