@@ -6,7 +6,8 @@
   wheels never slip sideways);
 - `trajectory`: a timed joint trajectory, cubic Hermite between points;
 - `deceleration`: from the current velocity to rest within the acceleration limits.
-All start and end at rest except `deceleration`, which starts moving.
+All start and end at rest except `deceleration`, which starts moving. Each keeps a copy of its
+start configuration: the servo task writes the robot's configuration in place.
 """
 from __future__ import annotations
 
@@ -39,7 +40,7 @@ def _profile_time(dist, vmax, amax):
 
 def trapezoid(q0, q1, idx, vmax, amax, min_time: float = 0.0) -> Motion:
     """Move joints `idx` of q0 to q1[idx], synchronised, within |v| <= vmax and |a| <= amax."""
-    q0, q1 = np.asarray(q0, float), np.asarray(q1, float)
+    q0, q1 = np.array(q0, float), np.asarray(q1, float)   # a copy: the servo writes the robot's q in place
     idx = np.asarray(idx, dtype=int)
     delta = q1[idx] - q0[idx]
     dist = np.abs(delta)
@@ -84,7 +85,7 @@ def sequence(motions: list[Motion]) -> Motion:
 
 def parallel(motions: list[Motion], parts: list[np.ndarray], q0) -> Motion:
     """Motions on disjoint joint subsets `parts`, run at once; ends with the longest."""
-    q0 = np.asarray(q0, float)
+    q0 = np.array(q0, float)
     final = q0.copy()
     for m, p in zip(motions, parts):
         final[p] = m.final[p]
@@ -137,7 +138,7 @@ def trajectory(q0, idx, times, positions, velocities=None) -> Motion:
     """Follow timed points on joints `idx` (times from 0, positions (K, len(idx))).
 
     Cubic Hermite with the given velocities, or with the finite-difference ones if none."""
-    q0 = np.asarray(q0, float)
+    q0 = np.array(q0, float)
     idx = np.asarray(idx, dtype=int)
     t = np.asarray(times, float)
     p = np.asarray(positions, float)
@@ -167,7 +168,7 @@ def trajectory(q0, idx, times, positions, velocities=None) -> Motion:
 
 def deceleration(q0, v0, amax, joints=None) -> Motion:
     """From velocity v0 to rest, all joints together, no joint above its acceleration limit."""
-    q0, v0, amax = np.asarray(q0, float), np.asarray(v0, float), np.asarray(amax, float)
+    q0, v0, amax = np.array(q0, float), np.array(v0, float), np.asarray(amax, float)
     T = float(np.max(np.abs(v0) / amax, initial=0.0))
     if T <= 0:
         return Motion(0.0, lambda t: (q0.copy(), np.zeros_like(q0)), q0.copy(), joints)
