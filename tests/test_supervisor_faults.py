@@ -63,34 +63,40 @@ def _wait_for(states, task, state, timeout=120):
     assert state in states, (states, task.done() and task.result())
 
 
-def test_qarm_killed_during_the_approach_ends_the_task_with_module_lost_and_the_next_task_succeeds(
-        client, tmp_path):
+@pytest.mark.parametrize("module, during", [("qarm", "approach"), ("xarm", "approach"), ("gp", "grasps")])
+def test_a_module_killed_during_a_pick_and_place_ends_it_with_module_lost_and_the_next_task_succeeds(
+        client, tmp_path, module, during):
+    """kill -9 of qarm or xarm while the arm moves to the can, of gP while it plans the grasps:
+    imap::module_lost naming it within 10 s, `imap up` restarts it, the next task succeeds."""
     from imap_interfaces.srv import PickAndPlace
+    from sensor_msgs.msg import JointState
 
-    rest, alone = _split_graph(tmp_path, "qarm")
-    with Graph(alone, *UP, "-p", "qarm.time_scale:=1.0", timeout=UP_WAIT) as robot, Graph(rest, *UP, timeout=UP_WAIT):
+    rest, alone = _split_graph(tmp_path, module)
+    real_time = ("-p", "qarm.time_scale:=1.0")   # the arm moves long enough to be caught moving
+    with Graph(alone, *UP, *(real_time if module == "qarm" else ()), timeout=UP_WAIT) as one, \
+            Graph(rest, *UP, *(() if module == "qarm" else real_time), timeout=UP_WAIT):
         states, sub = _states(client)
         client.client(PickAndPlace, "/imap/pick_and_place", timeout=60)   # discovered (a loaded machine)
         task = client.call_async(PickAndPlace, "/imap/pick_and_place", object_id="soup_can",
                                  support_id="kitchen_table", target=_pose(0.0, 1.75, 0.72), seed=1)
-        _wait_for(states, task, "approach")
-        from sensor_msgs.msg import JointState
-
-        q0 = np.array(client.latest(JointState, "/qarm/state").position)
-        client.latest(JointState, "/qarm/state", timeout=60,   # the arm is on its way to the can
-                      where=lambda m: np.abs(np.array(m.position) - q0).max() > 1e-3)
-        os.kill(_pid(robot, "qarm"), signal.SIGKILL)
+        _wait_for(states, task, during)
+        if during == "approach":
+            q0 = np.array(client.latest(JointState, "/qarm/state").position)
+            client.latest(JointState, "/qarm/state", timeout=60,   # the arm is on its way to the can
+                          where=lambda m: np.abs(np.array(m.position) - q0).max() > 1e-3)
+        os.kill(_pid(one, module), signal.SIGKILL)
         killed = time.monotonic()
         reply = client.wait(task, 30)
         assert time.monotonic() - killed < 10.0
         assert not reply.success and reply.exception == "imap::module_lost", (reply.exception, reply.detail)
-        assert "qarm" in reply.detail
-        assert [c.state for c in reply.calls][-2:] == ["approach", "halt"]   # halting a dead qarm fails too
+        assert module in reply.detail
+        called = [c.state for c in reply.calls]
+        assert during in called and called[-1] == "halt", called   # the robot is stopped
         assert states[-1] == "imap::module_lost"
-        dead = _pid(robot, "qarm")   # `imap up` restarts qarm (respawn), where the robot was
+        dead = _pid(one, module)   # `imap up` restarts it (respawn); qarm where the robot was
         deadline = time.monotonic() + 120
-        while not [p for n, p in re.findall(r"/(\w+) \(pid (\d+)", "".join(robot.lines)) if int(p) != dead]:
-            assert time.monotonic() < deadline, "".join(robot.lines)
+        while not [p for n, p in re.findall(r"/(\w+) \(pid (\d+)", "".join(one.lines)) if int(p) != dead]:
+            assert time.monotonic() < deadline, "".join(one.lines)
             time.sleep(0.05)
         again = client.call(PickAndPlace, "/imap/pick_and_place", timeout=300, object_id="soup_can",
                             support_id="kitchen_table", target=_pose(0.0, 1.75, 0.72), seed=1)
