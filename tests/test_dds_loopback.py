@@ -1,5 +1,6 @@
 """DDS bound to loopback (issue 14): with env.sh's Fast DDS profile (tools/fastdds_localhost.xml),
-no socket of a running graph's processes is bound to another address than 127.0.0.1."""
+no socket of a running graph's processes is bound to another address than 127.0.0.1: the whole
+IMAP graph (graphs/imap.yaml), every module's own sockets seen by `ss -uanp` once it answered."""
 import ipaddress
 import os
 import re
@@ -8,23 +9,19 @@ import subprocess
 import pytest
 
 from helpers import Graph
-from imap_interfaces.srv import SetValue
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PROFILE = os.path.join(ROOT, "tools", "fastdds_localhost.xml")
 
 
 def descendants(pid: int) -> set[int]:
-    out, todo = set(), [pid]
-    while todo:
-        p = todo.pop()
-        out.add(p)
-        try:
-            with open(f"/proc/{p}/task/{p}/children") as f:
-                todo += [int(c) for c in f.read().split()]
-        except OSError:
-            pass
-    return out
+    """`pid` and every process under it."""
+    import psutil
+
+    try:
+        return {pid} | {c.pid for c in psutil.Process(pid).children(recursive=True)}
+    except psutil.NoSuchProcess:
+        return {pid}
 
 
 def sockets(pids: set[int]) -> list[tuple[str, str, int]]:
@@ -46,14 +43,25 @@ def loopback(address: str) -> bool:
         return False
 
 
+@pytest.mark.timeout(600)
 @pytest.mark.skipif(os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE") != PROFILE,
                     reason="another Fast DDS profile was set before env.sh (a robot network)")
 def test_no_socket_of_a_running_graph_is_bound_off_loopback(client):
     assert os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
-    with Graph(os.path.join(ROOT, "graphs", "demo.yaml")) as graph:
-        assert client.call(SetValue, "/demo/set_value", value=1.5).success   # it talks
-        pids = descendants(graph.proc.pid) | {os.getpid()}
-        found = sockets(pids)
-        assert {pid for _, _, pid in found} - {os.getpid(), graph.proc.pid}, "no module socket seen"
+    from imap_interfaces.msg import Objects
+    from imap_interfaces.srv import AbortActivity
+
+    with Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "--timeout", "300", timeout=300) as graph:
+        ready = next(x for x in graph.lines if "ready" in x)
+        modules = {n: int(p) for n, p in re.findall(r"/(\w+) \(pid (\d+)\)", ready)}
+        assert set(modules) == {"qarm", "xarm", "fingm", "gp", "objmod", "imap"}, modules
+        for name in modules:   # each one talks (a request and its reply)
+            rep = client.call(AbortActivity, f"/{name}/abort_activity", timeout=120, id=0)
+            assert not rep.success and rep.exception, (name, rep)
+        client.latest(Objects, "/objmod/objects", timeout=60)
+        found = sockets(descendants(graph.proc.pid) | {os.getpid()})
+        seen = {pid for _, _, pid in found}
+        silent = [n for n, p in modules.items() if not descendants(p) & seen]
+        assert not silent, f"modules without a socket seen: {silent}: {found}"
         off = [s for s in found if not loopback(s[1])]
         assert not off, f"sockets off loopback: {off}"
