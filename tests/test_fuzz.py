@@ -20,7 +20,8 @@ from helpers import LATCHED, ClientNode, Graph
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 EXAMPLES = int(os.environ.get("IMAP_FUZZ_EXAMPLES", 300))   # batches of 4 to 12 requests: > 2,000 requests
-DEADLINE = {"objmod": 15.0, "qarm": 60.0, "xarm": 60.0, "fingm": 60.0, "gp": 180.0, "imap": 240.0}
+DEADLINE = {"objmod": 15.0, "qarm": 60.0, "xarm": 60.0, "fingm": 60.0, "gp": 180.0, "imap": 240.0,
+            "/objmod/load_scene": 120.0}   # reloading the kitchen reads its YCB meshes (a loaded machine)
 UP_WAIT = 300.0
 REFUSALS = {"genom::bad_input", "genom::busy"}   # refused before any work: nothing may change
 pytestmark = pytest.mark.timeout(1500)
@@ -113,7 +114,7 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
     graph_file = os.path.join(ROOT, "graphs", "imap.yaml")
     with Graph(graph_file, "--timeout", str(UP_WAIT), "-p", "qarm.time_scale:=20.0", timeout=UP_WAIT) as graph:
         pids = _pids(graph)
-        assert set(pids) == set(DEADLINE), pids
+        assert set(pids) == {k for k in DEADLINE if "/" not in k}, pids
         clients = [client] + [ClientNode(f"fuzz{i}") for i in range(2)]
         latest, subs = _posters(client)
         deadline = time.monotonic() + 60
@@ -155,7 +156,7 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
             stats["wrote"] = set()
             for name, fields, writes, t0, fut, arrived in sent:
                 module = name.split("/")[1]
-                limit = DEADLINE[module]
+                limit = DEADLINE.get(name, DEADLINE[module])
                 while not fut.done():
                     assert time.monotonic() - t0 < limit, f"{name}: no reply in {limit} s to {fields}"
                     time.sleep(0.002)

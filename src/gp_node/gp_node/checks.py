@@ -48,6 +48,10 @@ def check_placements(c):
     check_meshes(c.req)
 
 
+def check_compatibility(c):
+    known_end_effector(c.req.grasp.end_effector)
+
+
 def check_path(c):
     r = c.req
     known_end_effector(r.end_effector)

@@ -28,6 +28,7 @@ from imap_robots import fingertip_placement, joint_state, load
 from imap_robots.scene import Scene
 
 from . import decomposition, motions, path_planning, placements, regrasp as rg
+from . import checks
 from .checks import check, check_decompose, check_placements, check_double, check_path, check_regrasp, object_given
 from .compatibility import placing_configuration
 from .double_grasp import plan_double, too_small
@@ -319,7 +320,7 @@ component = Component(
                  throws=["unknown_object", "unknown_support", "no_placement", "not_watertight",
                          "degenerate_mesh"],
                  codels=_codels(stable_placements, "object_id", "support_id")),
-        Activity("check_compatibility", CheckCompatibility, task="planner",
+        Activity("check_compatibility", CheckCompatibility, task="planner", validate=checks.check_compatibility,
                  throws=["unknown_object", "incompatible", "not_watertight", "degenerate_mesh"],
                  codels=_codels(check_compatibility, "object_id")),
         Activity("plan_double_grasp", PlanDoubleGrasp, task="planner", validate=check_double,
