@@ -64,7 +64,8 @@ def test_plan_grasp_with_approach_ends_with_a_straight_approach(imap_graph, clie
     pose = np.eye(4)
     pose[:3, 3] = (1.2, 0.1, 0.72 - can.bounds[0, 2] + 0.001)      # on the living table
     state = client.latest(JointState, "/qarm/state")
-    reply = client.call(PlanGrasp, "/gp/plan_grasp", mesh=convert.mesh_msg(can.vertices, can.faces),
+    vertices, triangles = convert.flat_mesh(can.vertices, can.faces)    # the inline mesh: flat arrays
+    reply = client.call(PlanGrasp, "/gp/plan_grasp", vertices=vertices, triangles=triangles,
                         pose=convert.pose_msg(pose), plan_approach=True, seed=1, timeout=90)
     assert reply.success, (reply.exception, reply.detail)
     path = np.array([p.positions for p in reply.approach.points])

@@ -302,6 +302,44 @@ def test_load_object_and_set_pose_republish_the_world(objmod_graph, client, tmp_
     np.testing.assert_array_equal(pose_of(moved["mug"]), pose_of(objects["mug"]))  # the others stay
 
 
+def test_a_pose_change_writes_the_light_poses_poster_and_not_the_meshes_poster(objmod_graph, client):
+    """Posters stay small (issue 14): /objmod/poses has no mesh and is written at every change;
+    /objmod/meshes (flat arrays, by id and revision) only when a model changes; /objmod/objects
+    stays whole, its two mesh forms the same."""
+    from geometry_msgs.msg import Pose
+    from rclpy.serialization import serialize_message
+
+    from genom import convert
+    from imap_interfaces.msg import Objects
+    from imap_interfaces.srv import SetObjectPose
+
+    reload_kitchen(client)
+
+    def move_can(y):
+        pose = Pose()
+        pose.position.x, pose.position.y, pose.position.z, pose.orientation.w = 1.15, y, 0.77, 1.0
+        assert client.call(SetObjectPose, "/objmod/set_object_pose", id="soup_can", pose=pose).success
+        return client.latest(Objects, "/objmod/poses",
+                             where=lambda m: abs(by_id(m)["soup_can"].pose.position.y - y) < 1e-9)
+
+    poses = move_can(-0.3)
+    revision = by_id(poses)["mug"].revision
+    meshes = client.latest(Objects, "/objmod/meshes", where=lambda m: by_id(m)["mug"].revision == revision)
+    whole = by_id(poster(client, lambda m: by_id(m)["mug"].revision == revision))["mug"]
+    light, flat = by_id(poses)["mug"], by_id(meshes)["mug"]
+    assert not light.vertices and not light.triangles and not light.mesh.vertices
+    assert len(serialize_message(poses)) < 20_000 < 300_000 < len(serialize_message(meshes))
+    assert not flat.mesh.vertices and len(flat.triangles) == 3 * 16384
+    v, f = convert.mesh_of(flat)
+    for other in (convert.mesh_of(whole), convert.mesh_arrays(whole.mesh)):
+        np.testing.assert_array_equal(other[0], v)
+        np.testing.assert_array_equal(other[1], f)
+    assert light.mass == flat.mass == whole.mass and light.pose == whole.pose
+    move_can(-0.1)
+    again = client.latest(Objects, "/objmod/meshes")
+    assert again.header.stamp == meshes.header.stamp                  # not written again
+
+
 def test_attached_mug_follows_the_published_robot_state_until_detached(objmod_graph, client, state_pub):
     from sensor_msgs.msg import JointState
 

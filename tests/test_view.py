@@ -218,3 +218,30 @@ def test_the_viewer_loads_no_planner():
             "assert 'ompl' not in sys.modules and 'gp_node.node' not in sys.modules, "
             "sorted(m for m in sys.modules if m.startswith(('ompl', 'gp_node')))")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_the_light_poses_poster_moves_the_mesh_of_the_meshes_poster(tmp_path):
+    """A bag of ObjMod's small posters (issue 14): the mesh from /objmod/meshes by (id, revision),
+    logged once, moved at every /objmod/poses message; /objmod/objects (whole) adds nothing then."""
+    from imap_interfaces.msg import Objects
+    from objmod_node import model
+    from objmod_node.msgs import FLAT, LIGHT, WHOLE, MessageCache
+
+    box = trimesh.creation.box((0.1, 0.1, 0.1))
+    cube, cache = model.build("cube", "box:0.1,0.1,0.1", box.vertices, box.faces), MessageCache()
+    pose = np.eye(4)
+    pose[0, 3] = 0.5
+    moved = cube.moved(pose)
+
+    def poster(m, form):
+        return Objects(objects=[cache.model_msg(m, form=form)])
+    typ = "imap_interfaces/msg/Objects"
+    write_bag(tmp_path / "light.mcap", [
+        ("/objmod/poses", typ, poster(cube, LIGHT), 10**9), ("/objmod/meshes", typ, poster(cube, FLAT), 1.1 * 10**9),
+        ("/objmod/objects", typ, poster(cube, WHOLE), 1.2 * 10**9), ("/objmod/poses", typ, poster(moved, LIGHT), 2 * 10**9)])
+    assert main(["view", str(tmp_path / "light.mcap")]) == 0
+    rrd = read_rrd(tmp_path / "light.rrd")
+    t, at = timed(rrd["/world/objects/cube", False], "Transform3D:translation")
+    assert list(t) == [10**9, 2 * 10**9] and np.allclose(np.array(at[-1]).ravel(), (0.5, 0, 0))
+    t_mesh, v = timed(rrd["/world/objects/cube", False], "Mesh3D:vertex_positions")
+    assert list(t_mesh) == [int(1.1 * 10**9)] and np.allclose(np.array(v[0]).reshape(-1, 3), cube.vertices)

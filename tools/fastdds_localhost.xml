@@ -19,8 +19,12 @@
         <maxInitialPeersRange>64</maxInitialPeersRange>
       </transport_descriptor>
       <transport_descriptor>
+        <!-- shared memory for the modules of one machine (no socket). Large samples (a 16k-face
+             mesh is ~0.4 MB, ObjMod's whole poster a few MB) pass through each participant's
+             segment in fragments: 8 MiB holds several at once (the default 512 KiB holds one) -->
         <transport_id>imap_shm</transport_id>
         <type>SHM</type>
+        <segment_size>8388608</segment_size>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="imap_localhost" is_default_profile="true">

@@ -14,3 +14,5 @@ bool support                         # fixed, and its upward faces are support s
 bool attached                        # held by the robot: it follows the tool frame
 geometry_msgs/Pose pose_in_tool      # when attached: the object frame in the tool frame
 uint32 revision                      # ObjMod's count of this object's mesh changes (not of its pose)
+float64[] vertices                   # the mesh as flat arrays, object frame (x0 y0 z0 x1 ...): /objmod/meshes
+uint32[] triangles                   # and /objmod/objects carry them; /objmod/poses carries no mesh

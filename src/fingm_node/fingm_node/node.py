@@ -42,14 +42,17 @@ def _object(a):
     if not a.req.object_id:
         v, f = convert.mesh_arrays(a.req.mesh)
         return v, f, convert.pose_matrix(a.req.pose)
-    objects = a.read("objects")
+    objects, meshes = a.read("objects"), a.read("meshes")
     for obj in (objects.objects if objects else []):
-        if obj.id == a.req.object_id:
-            v, f = convert.mesh_arrays(obj.mesh)
-            return v, f, convert.pose_matrix(obj.pose)
+        if obj.id == a.req.object_id:   # its mesh: /objmod/meshes' of its revision
+            whole = next((m for m in (meshes.objects if meshes else [])
+                          if m.id == obj.id and m.revision == obj.revision), None)
+            if whole is not None:
+                v, f = convert.mesh_of(whole)
+                return v, f, convert.pose_matrix(obj.pose)
     known = [o.id for o in objects.objects] if objects else []
-    raise GenomError("fingm::unknown_object", f"no object {a.req.object_id!r} on /objmod/objects "
-                     f"(known: {known})")
+    raise GenomError("fingm::unknown_object", f"no object {a.req.object_id!r} with its mesh on /objmod/poses "
+                     f"and /objmod/meshes (known: {known})")
 
 
 def _current(a):
@@ -112,7 +115,8 @@ component = Component(
     name="fingm",
     parameters={"end_effector": "gripper3", "qarm": "qarm", "objmod": "objmod"},
     init=init,
-    inputs=[Input("state", "/{qarm}/state", JointState), Input("objects", "/{objmod}/objects", Objects)],
+    inputs=[Input("state", "/{qarm}/state", JointState), Input("objects", "/{objmod}/poses", Objects),
+            Input("meshes", "/{objmod}/meshes", Objects)],
     clients=[Client("move_fingers", Goto, "/{qarm}/move_fingers")],
     posters=[Poster("state", FingmState)],
     tasks=[Task("fingers", period=0.01)],

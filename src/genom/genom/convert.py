@@ -2,12 +2,15 @@
 the plain functions (imap_core, imap_robots, the planners).
 
     mesh_arrays / mesh_msg        shape_msgs/Mesh <-> (V, 3) vertices, (F, 3) triangles
+    flat_mesh / mesh_of           the flat `float64[] vertices`, `uint32[] triangles` fields (issue 17)
     pose_matrix / pose_msg        geometry_msgs/Pose <-> 4x4 pose
     points / point_msgs / vector_msgs  geometry_msgs/Point[] <-> (N, 3); Vector3[] from (N, 3)
     configuration / joint_state   sensor_msgs/JointState <-> a robot's whole configuration
     stamp / seconds               builtin_interfaces/Time <-> seconds
 """
 from __future__ import annotations
+
+import array
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -27,6 +30,31 @@ def mesh_arrays(mesh: Mesh) -> tuple[np.ndarray, np.ndarray]:
 def mesh_msg(vertices, faces) -> Mesh:
     return Mesh(vertices=point_msgs(vertices),
                 triangles=[MeshTriangle(vertex_indices=[int(i) for i in t]) for t in faces])
+
+
+def flat_mesh(vertices, faces) -> tuple[array.array, array.array]:
+    """A mesh as the values of flat `float64[] vertices` and `uint32[] triangles` fields: array.array
+    made from the bytes (rclpy copies them in one go; a list or numpy array is walked per element,
+    and a shape_msgs/Mesh costs a Python object per point: ~80 ms to build for 8k points)."""
+    return (array.array("d", np.ascontiguousarray(vertices, np.float64).tobytes()),
+            array.array("I", np.ascontiguousarray(faces, np.uint32).tobytes()))
+
+
+def has_flat_mesh(msg) -> bool:
+    return len(getattr(msg, "vertices", ())) > 0 or len(getattr(msg, "triangles", ())) > 0
+
+
+def mesh_of(msg, field: str = "mesh") -> tuple[np.ndarray, np.ndarray]:
+    """A message's mesh as arrays: its flat `vertices`/`triangles` fields when it has them (read
+    without a copy), else its shape_msgs/Mesh `field`. ValueError for flat fields that are not
+    triples."""
+    if not has_flat_mesh(msg):
+        return mesh_arrays(getattr(msg, field))
+    v, t = np.asarray(msg.vertices, dtype=np.float64), np.asarray(msg.triangles, dtype=np.int64)
+    if len(v) % 3 or len(t) % 3:
+        raise ValueError(f"flat mesh: {len(v)} vertex coordinates and {len(t)} triangle indices "
+                         "(each a multiple of 3)")
+    return v.reshape(-1, 3), t.reshape(-1, 3)
 
 
 def pose_matrix(pose: Pose) -> np.ndarray:

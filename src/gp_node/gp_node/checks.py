@@ -16,8 +16,18 @@ def known_end_effector(name: str) -> None:
 
 
 def object_given(r) -> None:
-    if not r.object_id and not r.mesh.triangles:
+    if not r.object_id and not r.mesh.triangles and not len(r.triangles):
         raise BadInput("no object: give object_id or a mesh")
+    flat_mesh(r)
+
+
+def flat_mesh(r) -> None:
+    """The flat mesh fields: triples, and triangles indexing the vertices."""
+    n, t = len(r.vertices), np.asarray(r.triangles)
+    if n % 3 or len(t) % 3:
+        raise BadInput(f"flat mesh: {n} vertex coordinates and {len(t)} triangle indices (each a multiple of 3)")
+    if len(t) and t.max() >= n // 3:
+        raise BadInput(f"flat mesh: triangles index vertices outside 0..{n // 3 - 1}")
 
 
 def check(c):

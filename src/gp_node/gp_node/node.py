@@ -33,6 +33,7 @@ from .compatibility import placing_configuration
 from .double_grasp import plan_double, too_small
 from .msgs import counts_msg, grasp_msg, meshes_msg, path_msg, placement_msgs, regrasp_counts, step_msgs
 from .nonconvex import plan_by_parts
+from .placement_cache import PlacementCache
 from .planner import with_linf
 from .world import WorldModel
 
@@ -41,7 +42,7 @@ WORLD_WAIT = 5.0   # s a request waits for ObjMod's poster to hold the objects i
 
 
 def init(m):
-    return SimpleNamespace(world=WorldModel(), graphs=rg.Graphs())
+    return SimpleNamespace(world=WorldModel(read=m.read), graphs=rg.Graphs(), placements=PlacementCache())
 
 
 
@@ -51,7 +52,7 @@ def waiting(*fields):
     def start(a):
         since = a.local.__dict__.setdefault("since", time.monotonic())
         objects = a.read("objects")
-        have = {o.id for o in objects.objects} if objects else set()
+        have = a.ids.world.known(objects)
         if all(getattr(a.req, f) in have for f in fields if getattr(a.req, f)) or time.monotonic() - since > WORLD_WAIT:
             return "plan"
         return Pause("start")
@@ -63,11 +64,11 @@ def _known(objs, object_id) -> None:
         raise GenomError("gp::unknown_object", f"no object {object_id!r} on /objmod/objects (known: {sorted(objs)})")
 
 
-def _target(a, objs, object_id, mesh=None, pose=None):
+def _target(a, objs, object_id, pose=None):
     """(planning model, repair note, 4x4 pose) of the request's object: ObjMod's (by id, taken
-    out of `objs`) or the request's mesh at `pose`."""
+    out of `objs`) or the request's mesh (its flat arrays, else its shape_msgs/Mesh) at `pose`."""
     if not object_id:
-        model, note = a.ids.world.mesh_model(*convert.mesh_arrays(mesh))
+        model, note = a.ids.world.mesh_model(*convert.mesh_of(a.req))
         return model, note, (np.eye(4) if pose is None else convert.pose_matrix(pose))
     _known(objs, object_id)
     o = objs.pop(object_id)
@@ -104,7 +105,7 @@ def _search(a, collect):
     """GP_op / SG_op's search: (robot, model, pose, world, grasps, friction)."""
     r = a.req
     objs = a.ids.world.update(a.read("objects"), r.obstacles)
-    model, note, pose = _target(a, dict(objs), r.object_id, r.mesh, r.pose)
+    model, note, pose = _target(a, dict(objs), r.object_id, r.pose)
     robot = load(r.end_effector or "gripper3")
     start = None if r.free_hand else _base(a, robot)
     obstacles = [o.obstacle() for k, o in objs.items() if k != r.object_id]
@@ -133,7 +134,8 @@ def plan_grasp(a):
     if a.req.plan_approach and not a.req.free_hand:  # the best grasp with an approach path
         start = _current(a, robot)
         if not a.req.object_id:   # the request's object is an obstacle of the approach path
-            objs.update(a.ids.world.extra([ObjectModelMsg(id="object", mesh=a.req.mesh, pose=a.req.pose)]))
+            objs.update(a.ids.world.extra([ObjectModelMsg(id="object", mesh=a.req.mesh, vertices=a.req.vertices,
+                                                               triangles=a.req.triangles, pose=a.req.pose)]))
         best, res = motions.approach_path(
             lambda goal: a.ids.world.planners.get(robot, objs, start, goal, fingers=start[robot.finger_idx]),
             robot, start, grasps)
@@ -190,7 +192,7 @@ def stable_placements(a):
     r = a.req
     object_given(r)
     objs = a.ids.world.update(a.read("objects"))
-    model, _, _ = _target(a, dict(objs), r.object_id, r.mesh)
+    model, _, _ = _target(a, dict(objs), r.object_id)
     support = objs.get(r.support_id)
     if support is None:
         raise GenomError("gp::unknown_support", f"no support {r.support_id!r} (known: "
@@ -198,7 +200,8 @@ def stable_placements(a):
     others = [(o.bvh, o.transform()) for k, o in objs.items() if k not in (r.object_id, r.support_id)]
     xy = (r.near.x, r.near.y) if (r.near.x or r.near.y) else None
     placed = placements.free_placements(model.mesh, model.inertia.center, model.bvh, support.world_vertices(),
-                                        xy, r.yaw, others, r.max_placements)
+                                        xy, r.yaw, others, r.max_placements,
+                                        stable=a.ids.placements.stable(model))
     if not placed:
         top, polygon = placements.support_top(support.world_vertices())
         x, y = xy or tuple(polygon.mean(0))
@@ -234,7 +237,7 @@ def check_compatibility(a):
 def decompose(a):
     t0 = time.perf_counter()
     r = a.req
-    model, _, _ = _target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh)
+    model, _, _ = _target(a, a.ids.world.update(a.read("objects")), r.object_id)
     parts, a.rep.backend = decomposition.od_parts(model.mesh, r.method, r.axis, r.threshold)
     a.rep.parts, a.rep.volumes = meshes_msg(parts), [float(p.volume) for p in parts]
     a.rep.concavity = decomposition.concavity(model.mesh)
@@ -244,7 +247,7 @@ def decompose(a):
 
 def plan_double_grasp(a):
     r = a.req
-    model, _, pose = _target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh, r.pose)
+    model, _, pose = _target(a, a.ids.world.update(a.read("objects")), r.object_id, r.pose)
     giver = load(r.end_effector or "gripper3")
     receiver = load(r.second_end_effector or giver.end_effector)
     mu = r.friction or DEFAULT_FRICTION
@@ -299,7 +302,8 @@ component = Component(
     name="gp",
     parameters={"qarm": "qarm", "objmod": "objmod"},
     init=init,
-    inputs=[Input("objects", "/{objmod}/objects", Objects), Input("state", "/{qarm}/state", JointState)],
+    inputs=[Input("objects", "/{objmod}/poses", Objects), Input("meshes", "/{objmod}/meshes", Objects),
+            Input("state", "/{qarm}/state", JointState)],
     posters=[Poster("grasp", Grasp), Poster("path", JointTrajectory)],
     tasks=[Task("planner")],
     services=[

@@ -99,15 +99,16 @@ def inside_polygon(points2: np.ndarray, polygon2: np.ndarray, tol: float = 1e-9)
 
 
 def free_placements(mesh, center, shape, support_vertices, xy=None, yaw: float = 0.0, obstacles=(),
-                    count: int = 0) -> list[tuple[Placement, np.ndarray]]:
+                    count: int = 0, stable=None) -> list[tuple[Placement, np.ndarray]]:
     """SP_op: the stable placements (with their 4x4 world poses) of the object (`mesh`, mass
     centre `center`, coal geometry `shape`) on the support (world vertices) at `xy` (the support's
     middle by default), whose footprint lies on the support's top and which are free of
-    `obstacles` [(coal geometry, coal transform)]; largest margin first, at most `count` (0: all)."""
+    `obstacles` [(coal geometry, coal transform)]; largest margin first, at most `count` (0: all).
+    `stable`: the object's stable_placements, if known (placement_cache)."""
     top, polygon = support_top(support_vertices)
     xy = tuple(polygon.mean(0)) if xy is None else xy
     out = []
-    for p in stable_placements(mesh, center):
+    for p in stable_placements(mesh, center) if stable is None else stable:
         pose = placement_pose(mesh, p, top, xy, yaw, center=center)
         hull = mesh.convex_hull.vertices @ pose[:3, :3].T + pose[:3, 3]
         foot = hull[hull[:, 2] < top + 1e-4, :2]

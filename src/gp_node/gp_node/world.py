@@ -1,6 +1,7 @@
 """gP's world model (pinocchio's rule applied to the world: describe once, scratch data per
-query): ObjMod's objects (/objmod/objects) converted, and their planning models, BVHs, hulls
-and path-planning scenes built, once per (id, revision); a new poster only moves them. ObjMod
+query): ObjMod's objects converted, and their planning models, BVHs, hulls and path-planning
+scenes built, once per (id, revision); a new poster only moves them. The objects and poses come
+from /objmod/poses (no meshes), each mesh from /objmod/meshes by (id, revision), as flat arrays. ObjMod
 checked the meshes and published their mass properties: gP takes both as they are. A request's
 inline mesh or extra obstacles have no revision: their key is a digest of their arrays.
 """
@@ -35,7 +36,7 @@ class WorldObject:
     def __init__(self, msg, vertices=None, faces=None):
         self.id, self.fixed, self.revision = msg.id, msg.fixed, msg.revision
         if vertices is None:
-            vertices, faces = convert.mesh_arrays(msg.mesh)
+            vertices, faces = convert.mesh_of(msg)
         self.vertices, self.faces = vertices, faces
         self.key = (self.id, self.revision) if self.revision else digest(vertices, faces)
         self.msg = msg
@@ -68,22 +69,42 @@ class WorldObject:
 class WorldModel:
     """ObjMod's world as gP plans in it; `builds` counts the planning models built."""
 
-    def __init__(self, keep_planners: int = 4):
+    def __init__(self, keep_planners: int = 4, read=lambda name: None):
+        self.read = read                # the module's input ports: "meshes" (/objmod/meshes)
+        self._meshes = (None, {})       # the last meshes poster, by (id, revision)
         self.objects: dict[str, WorldObject] = {}
         self.models: dict = {}          # WorldObject.key or digest -> (ObjectModel, note)
         self.builds = 0
         self.planners = Planners(keep_planners)
 
+    def meshes(self) -> dict:
+        """{(id, revision): model with its mesh} of the last /objmod/meshes."""
+        poster = self.read("meshes")
+        if poster is not self._meshes[0]:
+            self._meshes = (poster, {(m.id, m.revision): m for m in (poster.objects if poster else [])})
+        return self._meshes[1]
+
+    def _whole(self, m):
+        """The poster's model `m` with its mesh: itself if it carries one, else from /objmod/meshes."""
+        return m if convert.has_flat_mesh(m) or len(m.mesh.triangles) else self.meshes().get((m.id, m.revision))
+
+    def known(self, poster) -> set[str]:
+        """The ids of the poster's objects whose mesh gP has (a mesh poster may come after the poses)."""
+        return {m.id for m in (poster.objects if poster else []) if self._whole(m) is not None}
+
     def update(self, poster, extra=()) -> dict[str, WorldObject]:
         """The world of a request: the poster's objects (converted again only when their
-        (id, revision) changed) and a request's extra obstacles (converted)."""
+        (id, revision) changed; those whose mesh has not come yet left out) and a request's extra
+        obstacles (converted)."""
         current = {}
         for m in poster.objects if poster else []:
             o = self.objects.get(m.id)
-            if o is None or not m.revision or o.revision != m.revision or len(o.vertices) != len(m.mesh.vertices):
-                o = WorldObject(m)
-            else:
-                o.place(m)
+            if o is None or not m.revision or o.revision != m.revision:
+                whole = self._whole(m)
+                if whole is None:
+                    continue
+                o = WorldObject(whole)
+            o.place(m)
             if len(o.vertices) and len(o.faces):
                 current[o.id] = o
         self.objects = current

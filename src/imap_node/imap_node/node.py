@@ -105,7 +105,7 @@ component = Component(
     name="imap",
     parameters={"gp": "gp", "xarm": "xarm", "fingm": "fingm", "objmod": "objmod", "qarm": "qarm"},
     init=init,
-    inputs=[Input("objects", "/{objmod}/objects", Objects), Input("robot", "/{qarm}/state", JointState),
+    inputs=[Input("objects", "/{objmod}/poses", Objects), Input("robot", "/{qarm}/state", JointState),
             Input("trajectory", "/{xarm}/trajectory", JointTrajectory)]
     + [Input(f"life_{m}", f"/{{{m}}}/genom_state", GenomState) for m in MODULES],   # signs of life
     clients=CLIENTS,

@@ -1,5 +1,8 @@
 """ObjMod: the world model, object models and locations (thesis 2.1.1-2.1.2, 5.2.3, Fig. 5.4),
-as a GenoM module. gP, fingm, qarm and IMAP read its poster; nobody else holds where objects are.
+as a GenoM module; nobody else holds where objects are. Its posters (publish): /objmod/poses, every
+model without its mesh, at every change (IMAP, gP, fingm read it); /objmod/meshes, every model's
+mesh as flat arrays keyed by (id, revision), when a model changes (gP, fingm); /objmod/objects,
+the whole models (the contract's poster, for other readers).
 
 `imap list --gen objmod` prints its declaration (the GenoM .gen text, rendered from `component`).
 
@@ -26,7 +29,7 @@ from imap_robots import load
 from . import limits as L
 from . import mesh_source, model, scene_file
 from .errors import ObjmodError
-from .msgs import MessageCache
+from .msgs import FLAT, LIGHT, WHOLE, MessageCache
 from .world import World
 
 MESH_ERRORS = ["unreadable_mesh", "empty_mesh", "no_volume", "not_watertight", "too_large"]
@@ -49,7 +52,8 @@ def _scene_models(path: str, limits: L.Limits):
 def init(m):
     ids = SimpleNamespace(world=World(), cache=MessageCache(), lock=threading.Lock(),
                           robot=load(m.params.end_effector), last_state=None,
-                          limits=L.Limits(int(m.params.max_faces), int(m.params.max_file_bytes)))
+                          limits=L.Limits(int(m.params.max_faces), int(m.params.max_file_bytes)),
+                          mesh_keys=None, objects_stale=False)
     if m.params.scene:
         try:
             _, models = _scene_models(m.params.scene, ids.limits)
@@ -61,16 +65,32 @@ def init(m):
     return ids
 
 
-def publish(c) -> None:
-    """Write the objects poster: every model (called after every change)."""
+def publish(c, moving: bool = False) -> None:
+    """Write the posters after a change (issue 14, "posters stay small"): /objmod/meshes (every
+    model, its mesh as flat arrays) when a model changed (the set of (id, revision)), then
+    /objmod/poses (every model without its mesh); /objmod/objects (every model whole: the
+    contract's poster) too, except for the moves of a held object (`moving`) while nobody reads it
+    (then written at the next period it has a reader)."""
     ids = c.ids
     with ids.lock:
-        models = list(ids.world.models.values())
-        ids.cache.forget_others([x.id for x in models])
-        msg = Objects(objects=[ids.cache.model_msg(x, ids.world.attached.get(x.id)) for x in models])
-    msg.header.stamp = c.module.node.get_clock().now().to_msg()
-    msg.header.frame_id = "world"
-    c.write("objects", msg)
+        models = [(x, ids.world.attached.get(x.id)) for x in ids.world.models.values()]
+        ids.cache.forget_others([x.id for x, _ in models])
+        keys = [(x.id, x.revision) for x, _ in models]
+        forms = [LIGHT] + ([FLAT] if keys != ids.mesh_keys else [])
+        ids.mesh_keys, ids.objects_stale = keys, moving and not _readers(c, "objects")
+        if not ids.objects_stale:
+            forms.append(WHOLE)
+        msgs = {form: Objects(objects=[ids.cache.model_msg(x, in_tool, form) for x, in_tool in models])
+                for form in forms}
+    stamp = c.module.node.get_clock().now().to_msg()
+    for form, poster in ((FLAT, "meshes"), (LIGHT, "poses"), (WHOLE, "objects")):
+        if form in msgs:
+            msgs[form].header.stamp, msgs[form].header.frame_id = stamp, "world"
+            c.write(poster, msgs[form])
+
+
+def _readers(c, poster: str) -> int:
+    return c.module.node.count_subscribers(f"{c.module.node.get_fully_qualified_name()}/{poster}")
 
 
 def _tool_pose(ids, state: JointState) -> np.ndarray:
@@ -82,18 +102,19 @@ def _tool_pose(ids, state: JointState) -> np.ndarray:
 
 
 def follow(c) -> None:
-    """Permanent codel: attached objects follow the tool on each new robot state."""
+    """Permanent codel: attached objects follow the tool on each new robot state (and a stale
+    /objmod/objects is written once it has a reader)."""
     ids = c.ids
+    if ids.objects_stale and _readers(c, "objects"):
+        publish(c)
     state = c.read("state")
     if state is None or state is ids.last_state:
         return
     ids.last_state = state
     with ids.lock:
-        if not ids.world.attached:
-            return
-        moved = ids.world.follow(_tool_pose(ids, state))
+        moved = bool(ids.world.attached) and ids.world.follow(_tool_pose(ids, state))
     if moved:
-        publish(c)
+        publish(c, moving=True)
 
 
 def limited(validator):
@@ -204,7 +225,7 @@ component = Component(
                 "max_faces": L.Limits.max_faces, "max_file_bytes": L.Limits.max_file_bytes},
     init=init,
     inputs=[Input("state", "/{qarm}/state", JointState)],
-    posters=[Poster("objects", Objects)],
+    posters=[Poster("objects", Objects), Poster("meshes", Objects), Poster("poses", Objects)],
     tasks=[Task("follow", period=0.1, permanent=follow, period_parameter="follow_period")],
     services=[
         Control("load_object", LoadObject, load_object, validate=check_load_object,

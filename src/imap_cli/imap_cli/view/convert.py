@@ -1,6 +1,7 @@
 """A recorded run (rosbag2 MCAP) as a rerun recording, on the timeline `bag_time` (log times).
 
-    /objmod/objects                   world/objects/<id>      meshes and poses (held: with the tool)
+    /objmod/poses, /objmod/meshes     world/objects/<id>      meshes and poses (held: with the tool)
+    /objmod/objects (older bags)      world/objects/<id>      the same, from the whole models
     /qarm/state                       world/robot/<geometry>  collision geometry, FK at RATE Hz
     /gp/grasp                         world/grasp             the chosen grasp
     /gp/plan_grasp(_set) replies      world/grasps/<request>  candidates coloured by quality
@@ -26,7 +27,7 @@ TIMELINE = "bag_time"
 RATE = 20.0                   # Hz of bag time: robot configurations kept at most
 REQUEST, REPLY = 1, 2         # service_msgs/ServiceEventInfo: REQUEST_RECEIVED, RESPONSE_SENT
 FLOOR = 0.01                  # m: the base's path just above the floor
-TOPICS = ("/objmod/objects", "/qarm/state", "/gp/grasp", "/gp/plan_grasp/_service_event",
+TOPICS = ("/objmod/objects", "/objmod/poses", "/objmod/meshes", "/qarm/state", "/gp/grasp", "/gp/plan_grasp/_service_event",
           "/gp/plan_grasp_set/_service_event", "/gp/plan_double_grasp/_service_event",
           "/gp/decompose/_service_event", "/gp/path", "/imap/state")
 PARTS = np.array([[70, 160, 230], [240, 150, 60], [120, 200, 90], [200, 90, 200], [230, 210, 70], [90, 210, 210]])
@@ -52,7 +53,9 @@ class Converter:
         self.mu = DEFAULT_FRICTION       # of the last grasp request
         self.decomposing = ""            # the object of the last decompose request
         self.handlers = {
-            "/objmod/objects": lambda m: self.objects.log(m, self.now), "/qarm/state": self.state,
+            "/objmod/objects": lambda m: self.objects.log(m, self.now),
+            "/objmod/poses": lambda m: self.objects.log(m, self.now, light=True),
+            "/objmod/meshes": self.objects.log_meshes, "/qarm/state": self.state,
             "/gp/grasp": lambda g: grasps.log(rec, "world/grasp", [g], self.mu),
             "/gp/plan_grasp/_service_event": lambda e: self.grasp_event(e, "world/grasps/plan_grasp"),
             "/gp/plan_grasp_set/_service_event": lambda e: self.grasp_event(e, "world/grasps/plan_grasp_set"),
