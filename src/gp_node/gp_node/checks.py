@@ -1,6 +1,8 @@
 """gP's request checks (validators: a refused request changes nothing, genom::bad_input)."""
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 
 from genom import BadInput, GenomError
@@ -18,9 +20,10 @@ def known_end_effector(name: str) -> None:
 
 
 def object_given(r) -> None:
-    if not r.object_id and not r.mesh.triangles:
+    if not r.object_id and not r.mesh.triangles and not len(r.triangles):
         raise BadInput("no object: give object_id or a mesh")
     check_meshes(r)
+    flat_mesh(r)
 
 
 def check_meshes(r) -> None:
@@ -28,10 +31,22 @@ def check_meshes(r) -> None:
     (issue 14: a huge mesh is refused before any work)."""
     meshes = [("mesh", r.mesh)] if hasattr(r, "mesh") else []
     meshes += [(f"obstacles[{k}].mesh", o.mesh) for k, o in enumerate(getattr(r, "obstacles", []))]
+    if hasattr(r, "triangles"):   # the flat form
+        meshes.append(("vertices/triangles", SimpleNamespace(triangles=range(len(r.triangles) // 3),
+                                                             vertices=range(len(r.vertices) // 3))))
     for what, m in meshes:
         if len(m.triangles) > MAX_FACES or len(m.vertices) > MAX_FACES:
             raise BadInput(f"{what}: {len(m.triangles)} triangles, {len(m.vertices)} vertices "
                            f"(at most {MAX_FACES} each)")
+
+
+def flat_mesh(r) -> None:
+    """The flat mesh fields: triples, and triangles indexing the vertices."""
+    n, t = len(r.vertices), np.asarray(r.triangles)
+    if n % 3 or len(t) % 3:
+        raise BadInput(f"flat mesh: {n} vertex coordinates and {len(t)} triangle indices (each a multiple of 3)")
+    if len(t) and t.max() >= n // 3:
+        raise BadInput(f"flat mesh: triangles index vertices outside 0..{n // 3 - 1}")
 
 
 def check(c):

@@ -18,7 +18,7 @@ def waiting(*fields):
         names = {getattr(a.req, f) for f in fields} - {""}
         if not names:
             return "plan"
-        objects = a.wait_poster("objects", lambda m: names <= {o.id for o in m.objects}, WORLD_WAIT,
+        objects = a.wait_poster("objects", lambda m: names <= a.ids.world.known(m), WORLD_WAIT,
                                 on_timeout=lambda m: m)
         return objects if isinstance(objects, Pause) else "plan"
     return start
@@ -29,11 +29,11 @@ def known(objs, object_id) -> None:
         raise GenomError("gp::unknown_object", f"no object {object_id!r} on /objmod/objects (known: {sorted(objs)})")
 
 
-def target(a, objs, object_id, mesh=None, pose=None):
+def target(a, objs, object_id, pose=None):
     """(planning model, repair note, 4x4 pose) of the request's object: ObjMod's (by id, taken
-    out of `objs`) or the request's mesh at `pose`."""
+    out of `objs`) or the request's mesh (its flat arrays, else its shape_msgs/Mesh) at `pose`."""
     if not object_id:
-        model, note = a.ids.world.mesh_model(*convert.mesh_arrays(mesh))
+        model, note = a.ids.world.mesh_model(*convert.mesh_of(a.req))
         return model, note, (np.eye(4) if pose is None else convert.pose_matrix(pose))
     known(objs, object_id)
     o = objs.pop(object_id)

@@ -35,6 +35,7 @@ from .compatibility import placing_configuration
 from .double_grasp import plan_double, too_small
 from .msgs import counts_msg, grasp_msg, meshes_msg, path_msg, placement_msgs, regrasp_counts, step_msgs
 from .nonconvex import plan_by_parts
+from .placement_cache import PlacementCache
 from .planner import with_linf
 from .world import WorldModel
 
@@ -42,14 +43,14 @@ SET_SIZE = 20
 
 
 def init(m):
-    return SimpleNamespace(world=WorldModel(), graphs=rg.Graphs())
+    return SimpleNamespace(world=WorldModel(read=m.read), graphs=rg.Graphs(), placements=PlacementCache())
 
 
 def _search(a, collect):
     """GP_op / SG_op's search: (robot, model, pose, world, grasps, friction)."""
     r = a.req
     objs = a.ids.world.update(a.read("objects"), r.obstacles)
-    model, note, pose = inputs.target(a, dict(objs), r.object_id, r.mesh, r.pose)
+    model, note, pose = inputs.target(a, dict(objs), r.object_id, r.pose)
     robot = load(r.end_effector or "gripper3")
     start = None if r.free_hand else inputs.base(a, robot)
     obstacles = a.ids.world.obstacles(objs, but=r.object_id)
@@ -78,7 +79,8 @@ def plan_grasp(a):
     if a.req.plan_approach and not a.req.free_hand:  # the best grasp with an approach path
         start = inputs.current(a, robot)
         if not a.req.object_id:   # the request's object is an obstacle of the approach path
-            objs.update(a.ids.world.extra([ObjectModelMsg(id="object", mesh=a.req.mesh, pose=a.req.pose)]))
+            objs.update(a.ids.world.extra([ObjectModelMsg(id="object", mesh=a.req.mesh, vertices=a.req.vertices,
+                                                               triangles=a.req.triangles, pose=a.req.pose)]))
         best, res = motions.approach_path(
             lambda goal: a.ids.world.planners.get(robot, objs, start, goal, fingers=start[robot.finger_idx]),
             robot, start, grasps)
@@ -135,7 +137,7 @@ def stable_placements(a):
     r = a.req
     object_given(r)
     objs = a.ids.world.update(a.read("objects"))
-    model, _, _ = inputs.target(a, dict(objs), r.object_id, r.mesh)
+    model, _, _ = inputs.target(a, dict(objs), r.object_id)
     support = objs.get(r.support_id)
     if support is None:
         raise GenomError("gp::unknown_support", f"no support {r.support_id!r} (known: "
@@ -143,7 +145,8 @@ def stable_placements(a):
     others = [(o.bvh, o.transform()) for k, o in objs.items() if k not in (r.object_id, r.support_id)]
     xy = (r.near.x, r.near.y) if (r.near.x or r.near.y) else None
     placed = placements.free_placements(model.mesh, model.inertia.center, model.bvh, support.world_vertices(),
-                                        xy, r.yaw, others, r.max_placements)
+                                        xy, r.yaw, others, r.max_placements,
+                                        stable=a.ids.placements.stable(model))
     if not placed:
         top, polygon = placements.support_top(support.world_vertices())
         x, y = xy or tuple(polygon.mean(0))
@@ -179,7 +182,7 @@ def check_compatibility(a):
 def decompose(a):
     t0 = time.perf_counter()
     r = a.req
-    model, _, _ = inputs.target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh)
+    model, _, _ = inputs.target(a, a.ids.world.update(a.read("objects")), r.object_id)
     parts, a.rep.backend = decomposition.od_parts(model.mesh, r.method, r.axis, r.threshold)
     a.rep.parts, a.rep.volumes = meshes_msg(parts), [float(p.volume) for p in parts]
     a.rep.concavity = decomposition.concavity(model.mesh)
@@ -189,7 +192,7 @@ def decompose(a):
 
 def plan_double_grasp(a):
     r = a.req
-    model, _, pose = inputs.target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh, r.pose)
+    model, _, pose = inputs.target(a, a.ids.world.update(a.read("objects")), r.object_id, r.pose)
     giver = load(r.end_effector or "gripper3")
     receiver = load(r.second_end_effector or giver.end_effector)
     mu = r.friction or DEFAULT_FRICTION
@@ -244,7 +247,8 @@ component = Component(
     name="gp",
     parameters={"qarm": "qarm", "objmod": "objmod"},
     init=init,
-    inputs=[Input("objects", "/{objmod}/objects", Objects), Input("state", "/{qarm}/state", JointState)],
+    inputs=[Input("objects", "/{objmod}/poses", Objects), Input("meshes", "/{objmod}/meshes", Objects),
+            Input("state", "/{qarm}/state", JointState)],
     posters=[Poster("grasp", Grasp), Poster("path", JointTrajectory)],
     tasks=[Task("planner")],
     services=[
