@@ -273,7 +273,7 @@ def regrasp(a):
         raise GenomError("gp::unknown_support", f"no support {r.support_id!r} (known: {sorted(supports)})")
     robot = load(r.end_effector or "gripper3")
     model, _ = a.ids.world.model(held)
-    graph = a.ids.graphs.get(robot, model, [o.obstacle() for o in objs.values()], r.seed)
+    graph = a.ids.graphs.get(robot, model, held, objs, r.seed)
     p = r.target.position
     target = convert.pose_matrix(r.target) if (p.x or p.y or p.z) else None
     near = (r.near.x, r.near.y) if (r.near.x or r.near.y) else None

@@ -86,18 +86,19 @@ class HandChecker:
 
     def free(self, frame_world: np.ndarray, fingers: np.ndarray, obstacles: bool = True) -> bool:
         """coal: the hand against the object (fingers opened a little) and, if asked, the obstacles."""
-        import coal
-
-        req = coal.CollisionRequest()
         margin_open = OPEN_MARGIN[self.robot.end_effector]
-        for margin, others in ((margin_open, self.obstacles[:1]), (0.0, self.obstacles[1:] if obstacles else [])):
-            if not others:
-                continue
-            rel = self.placements(finger_joints(self.robot, fingers, margin))
-            for g, t in zip(self.shapes, rel):
-                if collision.collides_any(g, collision.transform(frame_world @ t), others, req):
-                    return False
-        return True
+        return not any(self.hits(frame_world, finger_joints(self.robot, fingers, margin), others)
+                       for margin, others in ((margin_open, self.obstacles[:1]),
+                                              (0.0, self.obstacles[1:] if obstacles else [])))
+
+    def hits(self, frame_world: np.ndarray, joints: np.ndarray, others) -> bool:
+        """coal: the hand at `frame_world`, its finger joints at `joints`, touches one of `others`
+        [(coal geometry, coal transform)]."""
+        if not others:
+            return False
+        rel = self.placements(joints)
+        return any(collision.collides_any(g, collision.transform(frame_world @ t), others)
+                   for g, t in zip(self.shapes, rel))
 
 
 def base_placements(center_world: np.ndarray, rng: np.random.Generator, count: int = 32,

@@ -11,35 +11,31 @@ that also grasps it at rest. A transfer edge keeps the grasp and changes the pla
 carries the object); a regrasp edge keeps the placement and changes the grasp (the robot lets go and
 grasps it again). A path's steps are its transfers, each a (grasp, placement).
 
-`search` is A* on (transfers, object path length) compared lexicographically -- the fewest
-re-placements first, then the shortest way for the object -- with a consistent heuristic: until at
-a goal, one more transfer (two after a regrasp to a grasp that no goal placement takes, or at a
-placement where none of those passes the cheap hand test) and the straight distance to the
-nearest goal. The graph is lazy: a
-node is validated when the search pops it, and only once (`Graph` keeps every verdict, and `Graphs`
-keeps the graph of an object in a scene for the next requests, as world.Planners keeps the PRM
+The search (regrasp_search: A* on the fewest re-placements, then the object's path length) is
+lazy: a node is validated when the search pops it, and only once (`Graph` keeps every verdict, and
+`Graphs` keeps the graph of an object in a scene for the next requests, keyed by ObjMod's (id,
+revision) of the object and the obstacles' revisions and poses, as world.Planners keeps the PRM
 roadmaps). Transit and transfer paths between the steps' configurations are PP_op's, planned when
 the steps are executed.
 """
 from __future__ import annotations
 
 import copy
-import hashlib
-import heapq
 import itertools
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from imap_robots import collision
 from imap_robots.scene import Scene
 
-from . import placements as sp
+from . import approach_line, placements as sp
 from .compatibility import RELEASE_HEIGHT, placing_configuration
-from .hand_obstacles import COLLIDES
+from .hand_obstacles import COLLIDES, UNKNOWN
 from .planner import Grasp, plan as plan_grasps
 from .reach import HandChecker, finger_joints
+from .regrasp_search import Counts, Found, search   # noqa: F401 (RG_op's search, here for its callers)
 
 SET_SIZE = 24              # grasps asked of SG_op
 YAWS = (0.0, np.pi / 2, np.pi, -np.pi / 2)   # of every resting face at a site
@@ -75,117 +71,6 @@ class Step:
     grasp: Grasp           # world frame at the pick, its configuration grasping the object there
     place: Place           # where the object is put down
     release: np.ndarray    # configuration letting it go there
-
-
-@dataclass
-class Counts:
-    placements: int = 0
-    grasps: int = 0
-    explored: int = 0      # nodes whose validity the search asked for
-    valid: int = 0
-    checked: int = 0       # of those, checked in this request (the others: the graph's memory)
-    edges: int = 0
-    seconds: float = 0.0
-
-    def summary(self) -> str:
-        return (f"{self.explored} nodes explored of {self.placements} placements x {self.grasps} grasps "
-                f"({self.valid} valid, {self.checked} checked now), {self.edges} edges")
-
-
-@dataclass
-class Found:
-    path: list | None      # nodes (placement index, grasp index) from the start to a goal
-    reason: str = ""
-    counts: Counts = field(default_factory=Counts)
-
-
-def search(poses: np.ndarray, goal: np.ndarray, grasps: int, valid, radius: float = 0.0,
-           deadline: float = np.inf, clear=None) -> Found:
-    """A* over the nodes (i, j): placement poses[i] (poses[0] the start), grasp j < `grasps`;
-    `goal` (P,) marks the goal placements, valid(i, j) says whether the node is in the graph, and
-    clear(i) -> (grasps,) bool, if given, a cheap necessary condition of it. The object path
-    length of a transfer is its displacement plus `radius` x its rotation angle."""
-    P = len(poses)
-    t, R = poses[:, :3, 3], poses[:, :3, :3]
-    cos = (np.einsum("aij,bij->ab", R, R) - 1) / 2
-    dist = np.linalg.norm(t[:, None] - t[None], axis=2) + radius * np.arccos(np.clip(cos, -1, 1))
-    goals = np.flatnonzero(goal)
-    h_len = np.linalg.norm(t[:, None] - t[goals][None], axis=2).min(1) * ~goal
-    counts = Counts(placements=P, grasps=grasps)
-    nodes = {}
-
-    def check(i, j):
-        if (i, j) not in nodes:
-            nodes[i, j] = bool(valid(i, j))
-            counts.explored += 1
-            counts.valid += nodes[i, j]
-        return nodes[i, j]
-
-    # the two ends first: without a node at the start or at a goal there is no path
-    for where, ends in (("where it is", [0]), ("at the goal", goals)):
-        if not any(check(i, j) for i in ends for j in range(grasps)):
-            return Found(None, f"no grasp of the {grasps} holds the object {where}", counts)
-    at_goal = {j for (i, j), ok in nodes.items() if ok and goal[i]}
-    holds = {}                         # grasp -> valid at some goal (asked when a regrasp is tried)
-
-    def at_a_goal(g):
-        if g not in holds:
-            holds[g] = g in at_goal or any(check(i, g) for i in goals)
-        return holds[g]
-
-    last_stop = {}                     # placement -> a grasp a goal takes passes clear() there
-
-    def more_after_transfer(k):
-        """Transfers still needed at least once at placement k: 0 at a goal, 1 if a grasp that a
-        goal takes could hold it there, else 2."""
-        if goal[k]:
-            return 0
-        if k not in last_stop:
-            ok = np.ones(grasps, bool) if clear is None else clear(k)
-            last_stop[k] = any(ok[g] and at_a_goal(g) for g in range(grasps))
-        return 1 if last_stop[k] else 2
-    tie = itertools.count()
-    heap = [(1, h_len[0], j not in at_goal, -next(tie), 0, 0.0, 0, j, False, None) for j in range(grasps)]
-    heapq.heapify(heap)
-    done = {}
-    while heap:
-        if time.perf_counter() > deadline:
-            return Found(None, "the time budget ran out", counts)
-        f, fl, pref, _, moves, length, i, j, regrasped, parent = heapq.heappop(heap)
-        state = (i, j, regrasped)
-        if state in done:
-            continue
-        if i and not regrasped and f < moves + more_after_transfer(i):   # the heuristic, refined when popped
-            heapq.heappush(heap, (moves + more_after_transfer(i), fl, pref, -next(tie), moves, length, i, j, False,
-                                  parent))
-            continue
-        if not check(i, j):
-            continue
-        done[state] = parent
-        if goal[i]:
-            at_goal.add(j)
-            if moves:
-                return Found(_path(done, state), "", counts)
-        children = [(k, j, False, moves + 1, length + dist[i, k]) for k in range(1, P) if k != i]
-        if not regrasped and i and not goal[i]:   # regrasps: the grasps that hold it at a goal first
-            children += [(i, g, True, moves, length) for g in range(grasps) if g != j and at_a_goal(g)]
-            children += [(i, g, True, moves, length) for g in range(grasps) if g != j and not at_a_goal(g)]
-        for k, g, rg, m, L in children:
-            if nodes.get((k, g)) is False or (k, g, rg) in done:
-                continue
-            counts.edges += 1
-            first = holds.get(g, g in at_goal)
-            more = (1 + (not first)) if rg else (0 if goal[k] else 1)    # a regrasp to a grasp no goal takes: 2
-            heapq.heappush(heap, (m + more, L + h_len[k], not first, -next(tie), m, L, k, g, rg, state))
-    return Found(None, "the graph holds no path", counts)
-
-
-def _path(done, state):
-    out = []
-    while state is not None:
-        out.append(state[:2])
-        state = done[state]
-    return out[::-1]
 
 
 def site_places(model, stable, support: str, top: float, polygon: np.ndarray, xy, yaws=YAWS) -> list[Place]:
@@ -263,18 +148,21 @@ class Graph:
 
     def _clear(self, pose: np.ndarray) -> np.ndarray:
         """(G,) per grasp, once per placement: the object there (RELEASE_HEIGHT above its rest, as
-        CT_op holds it) is free of the obstacles (coal), and the hand at the grasp is not in one (the
-        planner's vectorised test)."""
-        import coal
-
+        CT_op holds it) is free of the obstacles (coal), the hand at the grasp is not in one (the
+        planner's vectorised test), nor the pre-shaped hand along its approach line (approach_line:
+        the planes, then coal where they leave it undecided)."""
         lifted = pose.copy()
         lifted[2, 3] += RELEASE_HEIGHT
-        tf = collision.transform(lifted)
-        if any(coal.collide(self.model.bvh, tf, g, collision.transform(p), coal.CollisionRequest(),
-                            coal.CollisionResult()) for _, g, _, p in self.geoms):
+        others = [(g, collision.transform(p)) for _, g, _, p in self.geoms]
+        if collision.collides_any(self.model.bvh, collision.transform(lifted), others):
             return np.zeros(len(self.grasps), bool)
         fingers = np.array([g.fingers for g in self.grasps])
-        return self.hand.obstacle_states(pose @ self.frames, fingers) != COLLIDES
+        frames = pose @ self.frames
+        lines = approach_line.line_states(self.hand, frames, fingers)
+        ok = (self.hand.obstacle_states(frames, fingers) != COLLIDES) & (lines != COLLIDES)
+        for j in np.flatnonzero(ok & (lines == UNKNOWN)):
+            ok[j] = approach_line.line_free(self.hand, frames[j], fingers[j], others)
+        return ok
 
     def _check(self, place: Place, j: int) -> Node | None:
         """CT_op at the placement, then the same base grasping the object at rest."""
@@ -303,22 +191,24 @@ class Graph:
 
 
 class Graphs:
-    """The manipulation graphs per (robot, object, obstacles, seed); a few are kept."""
+    """The manipulation graphs per (end effector, seed, object, world); a few are kept. The object is
+    its key in gP's world model (world.WorldObject.key: ObjMod's (id, revision)); the world, its
+    obstacles' keys and poses: nothing of a mesh is hashed per request."""
 
     def __init__(self, keep: int = 4):
         self.cache, self.keep = {}, keep
+        self.builds = 0
 
-    def get(self, robot, model, obstacles, seed: int = 0) -> Graph:
-        h = hashlib.sha1(robot.end_effector.encode() + np.int64(seed).tobytes())
-        for arr in (model.mesh.vertices, model.mesh.faces):
-            h.update(np.ascontiguousarray(arr).tobytes())
-        for name, v, f, pose in sorted(obstacles, key=lambda o: o[0]):
-            h.update(name.encode() + np.ascontiguousarray(pose, float).tobytes() + np.ascontiguousarray(v, float).tobytes())
-        key = h.hexdigest()
+    def get(self, robot, model, held, obstacles: dict, seed: int = 0) -> Graph:
+        """The graph of `model` (the planning model of `held`, a world.WorldObject) among `obstacles`
+        {id: WorldObject}."""
+        key = (robot.end_effector, seed, held.key,
+               tuple((k, o.key, np.round(o.pose, 9).tobytes()) for k, o in sorted(obstacles.items())))
         if key not in self.cache:
             if len(self.cache) >= self.keep:
                 self.cache.pop(next(iter(self.cache)))
-            self.cache[key] = Graph(robot, model, obstacles, seed)
+            self.cache[key] = Graph(robot, model, [o.obstacle() for o in obstacles.values()], seed)
+            self.builds += 1
         return self.cache[key]
 
 
