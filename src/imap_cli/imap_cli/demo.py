@@ -22,6 +22,7 @@ import numpy as np
 from .record import DRAIN_MAX
 
 POS_TOL, ANGLE_TOL = 0.01, math.radians(5.0)
+UP_WAIT = 300.0   # s for the graph to come up (a loaded machine: six processes importing pinocchio, coal, OMPL)
 PLANNING = {"SP_op", "SG_op", "CT_op", "PP_op", "RG_op", "choose"}
 RECORDED = ("/imap/pick_and_place/_service_event", "/imap/state", "/qarm/state", "/objmod/objects",
             "/gp/plan_path/_service_event", "/xarm/track_path/_service_event")   # waited for
@@ -92,7 +93,7 @@ def run(args) -> int:
     up = _start(["imap", "up", graph] + [x for p in params for x in ("-p", p)], log)
     recorder = None
     try:
-        if wait_ready(["qarm", "xarm", "fingm", "gp", "objmod", "imap"], 60.0):
+        if wait_ready(["qarm", "xarm", "fingm", "gp", "objmod", "imap"], UP_WAIT):
             print("imap demo: the graph did not come up (see " + log_path + ")", file=sys.stderr)
             return 1
         recorder, recording = _recorder(args.bag, log)
