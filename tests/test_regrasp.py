@@ -154,3 +154,26 @@ def test_the_cube_turned_on_the_table_and_the_steps_reach_their_grasps(cube_worl
         picked_at = s.place.pose
     again, counts2 = regrasp.plan(graph, start, supports, target=target)      # the graph is kept
     assert counts2.checked == 0 and len(again) == len(steps)
+
+
+def test_the_graphs_are_kept_per_object_revision_and_obstacle_poses_no_mesh_hashed(monkeypatch):
+    """Graphs.get keys a graph by the object's key in gP's world model (ObjMod's (id, revision)) and
+    the obstacles' keys and poses: the held object moving, or its arrays replaced by equal ones, keep
+    the graph; a new revision, an obstacle moved or another seed build a new one."""
+    from types import SimpleNamespace
+
+    built = []
+    monkeypatch.setattr(regrasp, "Graph", lambda robot, model, obstacles, seed: built.append(obstacles) or object())
+    robot = SimpleNamespace(end_effector="gripper3")
+
+    def obj(key, at=0.0):
+        p = pose(xyz=(at, 0, 0))
+        return SimpleNamespace(key=key, pose=p, obstacle=lambda: (key[0], np.zeros((3, 3)), np.zeros((1, 3)), p))
+    graphs = regrasp.Graphs()
+    table = obj(("table", 1))
+    first = graphs.get(robot, None, obj(("box", 2)), {"table": table})
+    assert graphs.get(robot, None, obj(("box", 2), at=0.5), {"table": obj(("table", 1))}) is first
+    assert graphs.get(robot, None, obj(("box", 3)), {"table": table}) is not first        # a new mesh
+    assert graphs.get(robot, None, obj(("box", 2)), {"table": obj(("table", 1), 0.1)}) is not first   # moved
+    assert graphs.get(robot, None, obj(("box", 2)), {"table": table}, seed=1) is not first
+    assert graphs.builds == len(built) == 4 and built[0][0][0] == "table"
