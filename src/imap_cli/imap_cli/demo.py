@@ -90,7 +90,7 @@ def run(args) -> int:
     t0 = time.monotonic()
     params = [f"qarm.time_scale:={args.time_scale}", f"objmod.scene:={os.path.abspath(args.scene)}",
               f"objmod.follow_period:={args.follow_period}"]
-    up = _start(["imap", "up", graph] + [x for p in params for x in ("-p", p)], log)
+    up = _start(["imap", "up", graph, "--timeout", str(UP_WAIT)] + [x for p in params for x in ("-p", p)], log)
     recorder = None
     try:
         if wait_ready(["qarm", "xarm", "fingm", "gp", "objmod", "imap"], UP_WAIT):
