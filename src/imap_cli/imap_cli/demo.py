@@ -90,6 +90,7 @@ def run(args) -> int:
     t0 = time.monotonic()
     params = [f"qarm.time_scale:={args.time_scale}", f"objmod.scene:={os.path.abspath(args.scene)}",
               f"objmod.follow_period:={args.follow_period}"]
+    params += [f"{m}.end_effector:={args.end_effector}" for m in ("qarm", "xarm", "fingm", "objmod")]   # one robot
     up = _start(["imap", "up", graph, "--timeout", str(UP_WAIT)] + [x for p in params for x in ("-p", p)], log)
     recorder = None
     try:
