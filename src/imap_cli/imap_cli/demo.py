@@ -98,12 +98,12 @@ def run(args) -> int:
             print("imap demo: the graph did not come up (see " + log_path + ")", file=sys.stderr)
             return 1
         recorder, recording = _recorder(args.bag, log)
-        if not recording.wait(30.0):
+        if not recording.wait(UP_WAIT):
             print("imap demo: the recorder did not find the graph's topics", file=sys.stderr)
             return 1
         node = cli_node("demo")
         client = node.create_client(PickAndPlace, "/imap/pick_and_place")
-        if not spin_until(node, client.service_is_ready, 30.0):
+        if not spin_until(node, client.service_is_ready, UP_WAIT):
             print("imap demo: /imap/pick_and_place did not appear", file=sys.stderr)
             return 1
         req = PickAndPlace.Request(object_id=args.object, support_id=args.support, seed=args.seed,
