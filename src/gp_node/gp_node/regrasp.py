@@ -5,7 +5,8 @@ The discrete case of Alami 89: a finite set of grasps -- SG_op's set, in the obj
 one grasp can be tried in every placement -- and a finite set of placements: SP_op's stable resting
 faces at a few yaws on sites of the supports (where the object is, at the goal, at the centre of
 every other support), plus the start and the goal. A node is a pair (placement, grasp) of
-Grasp ∩ Placement: the hand clear of the obstacles (the planner's vectorised hand test) and a
+Grasp ∩ Placement: the hand clear of the obstacles at the grasp and, pre-shaped, along its approach
+line (the planner's vectorised hand test, approach_line) and a
 collision-free whole-robot configuration holding the object there (CT_op's placing_configuration)
 that also grasps it at rest. A transfer edge keeps the grasp and changes the placement (the robot
 carries the object); a regrasp edge keeps the placement and changes the grasp (the robot lets go and
