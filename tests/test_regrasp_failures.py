@@ -93,10 +93,11 @@ def test_an_abort_during_the_carry_to_the_intermediate_placement_puts_the_box_do
         assert not reply.success and reply.exception == "genom::interrupted", (reply.exception, reply.detail)
         called = [c.state for c in reply.calls]
         assert "rg_attach" in called and "rg_open" not in called, called   # inside the regrasp step
+        listing = "\n".join(f"{c.state} {c.flag} {c.exception} {c.detail}" for c in reply.calls) + "\n" + reply.detail
+        assert "put_back_detach" in called, listing
         down = ["put_back_transfer", "put_back_carry", "put_back_open", "put_back_detach"]
         i = called.index("put_back_detach") + 1
-        assert called[i - len(down):i] == down and all(c.flag for c in reply.calls[i - len(down):i]), \
-            "\n".join(f"{c.state} {c.flag} {c.exception} {c.detail}" for c in reply.calls)
+        assert called[i - len(down):i] == down and all(c.flag for c in reply.calls[i - len(down):i]), listing
         assert "box rests on table" in reply.detail and "released" in reply.detail, reply.detail
         robot = load("gripper3")
         _at_rest(client)                                         # qarm: still, the fingers open, the hand away

@@ -97,7 +97,7 @@ def stop(a):
         s.watch.cancel(a, s.call)
         s.call = None
     s.t.failure = s.t.failure or ("genom::interrupted", f"aborted in {s.state}")
-    stages.goto(a, s, "halt_held" if s.t.obj().attached else "halt")
+    stages.goto(a, s, "halt_held" if s.t.held else "halt")   # ObjMod's replies: its poster may lag
     return "step"
 
 

@@ -58,6 +58,7 @@ class Task:
     placing: JointState | None = None  # CT_op: the robot holding the object at the target
     path: JointTrajectory | None = None   # the last PP_op path, executed by the next xarm row
     attached: bool = False             # the object was attached (a failure then says where it is)
+    held: bool = False                 # attached and not detached since (ObjMod's replies: its poster may lag)
     failure: tuple[str, str] | None = None   # the first failure (exception, detail)
     tried: list[str] = field(default_factory=list)   # put back: the supports tried
     spots: list[Pose] = field(default_factory=list)  # put back: placements to try, in order
@@ -69,8 +70,8 @@ class Task:
 
     def whereabouts(self) -> str:
         """Where the object is now (ObjMod), after a failure."""
-        o, p = self.obj(), self.obj().pose.position
-        if o.attached:
+        p = self.obj().pose.position
+        if self.held:
             return f"{self.object_id} is held by the {self.end_effector} (attached in ObjMod)"
         on = f" on {self.put_on}" if self.put_on else ""
         return f"{self.object_id} rests{on} at ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}), released"
@@ -167,6 +168,10 @@ def _put_back_placements(t):
                                     max_placements=5)
 
 
+def _let_go(t, reply):
+    t.held = False
+
+
 def _placing(t, reply):
     t.placing = reply.configuration
 
@@ -241,7 +246,7 @@ def _motion(p: str, no_transit: str, after: str) -> tuple[Row, ...]:
         Row(f"{p}close", "fingm", "/fingm/close", f"{p}attach", "!imap::grasp_failed", "close",
             build=lambda t: Close.Request(object_id=t.object_id, intensity=INTENSITY), deadline=_fixed(HAND)),
         Row(f"{p}attach", "ObjMod", "/objmod/attach", f"{p}transfer", "!imap::world_model", "attach",
-            build=lambda t: Attach.Request(id=t.object_id), take=lambda t, r: setattr(t, "attached", True),
+            build=lambda t: Attach.Request(id=t.object_id), take=lambda t, r: t.__dict__.update(attached=True, held=True),
             deadline=_fixed(WORLD)),
         Row(f"{p}transfer", "PP_op", "/gp/plan_path", f"{p}carry", f"{p}transfer_along", "PP_op", build=_transfer,
             take=_path, deadline=_planned(PATH_BUDGET)),
@@ -252,7 +257,7 @@ def _motion(p: str, no_transit: str, after: str) -> tuple[Row, ...]:
         Row(f"{p}open", "fingm", "/fingm/open", f"{p}detach", "!imap::execution_failed", "open",
             build=lambda t: Open.Request(), deadline=_fixed(HAND)),
         Row(f"{p}detach", "ObjMod", "/objmod/detach", f"{p}retreat", "!imap::world_model", "detach",   # let go there
-            build=lambda t: Detach.Request(id=t.object_id), deadline=_fixed(WORLD)),
+            build=lambda t: Detach.Request(id=t.object_id), take=_let_go, deadline=_fixed(WORLD)),
         Row(f"{p}retreat", "PP_op", "/gp/plan_path", f"{p}leave", "!imap::no_path", "PP_op", build=_home, take=_path,
             deadline=_planned(PATH_BUDGET)),
         Row(f"{p}leave", "xarm", "/xarm/track_path", after, "!imap::execution_failed", "xarm", build=_track,
@@ -306,7 +311,7 @@ PICK_AND_PLACE = (
     Row("put_back_open", "fingm", "/fingm/open", "put_back_detach", "failed", "open", build=lambda t: Open.Request(),
         deadline=_fixed(HAND)),
     Row("put_back_detach", "ObjMod", "/objmod/detach", "put_back_retreat", "failed", "detach",
-        build=lambda t: Detach.Request(id=t.object_id), deadline=_fixed(WORLD)),
+        build=lambda t: Detach.Request(id=t.object_id), take=_let_go, deadline=_fixed(WORLD)),
     Row("put_back_retreat", "PP_op", "/gp/plan_path", "put_back_leave", "put_back_away", "PP_op", build=_home,
         take=_path, deadline=_planned(PATH_BUDGET)),
     Row("put_back_away", "PP_op", "/gp/plan_path (no straight depart)", "put_back_leave", "failed", "PP_op",
