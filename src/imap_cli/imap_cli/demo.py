@@ -22,6 +22,7 @@ import numpy as np
 from .record import DRAIN_MAX
 
 POS_TOL, ANGLE_TOL = 0.01, math.radians(5.0)
+UP_WAIT = 300.0   # s for the graph to come up (a loaded machine: six processes importing pinocchio, coal, OMPL)
 PLANNING = {"SP_op", "SG_op", "CT_op", "PP_op", "RG_op", "choose"}
 RECORDED = ("/imap/pick_and_place/_service_event", "/imap/state", "/qarm/state", "/objmod/objects",
             "/gp/plan_path/_service_event", "/xarm/track_path/_service_event")   # waited for
@@ -89,19 +90,20 @@ def run(args) -> int:
     t0 = time.monotonic()
     params = [f"qarm.time_scale:={args.time_scale}", f"objmod.scene:={os.path.abspath(args.scene)}",
               f"objmod.follow_period:={args.follow_period}"]
-    up = _start(["imap", "up", graph] + [x for p in params for x in ("-p", p)], log)
+    params += [f"{m}.end_effector:={args.end_effector}" for m in ("qarm", "xarm", "fingm", "objmod")]   # one robot
+    up = _start(["imap", "up", graph, "--timeout", str(UP_WAIT)] + [x for p in params for x in ("-p", p)], log)
     recorder = None
     try:
-        if wait_ready(["qarm", "xarm", "fingm", "gp", "objmod", "imap"], 60.0):
+        if wait_ready(["qarm", "xarm", "fingm", "gp", "objmod", "imap"], UP_WAIT):
             print("imap demo: the graph did not come up (see " + log_path + ")", file=sys.stderr)
             return 1
         recorder, recording = _recorder(args.bag, log)
-        if not recording.wait(30.0):
+        if not recording.wait(UP_WAIT):
             print("imap demo: the recorder did not find the graph's topics", file=sys.stderr)
             return 1
         node = cli_node("demo")
         client = node.create_client(PickAndPlace, "/imap/pick_and_place")
-        if not spin_until(node, client.service_is_ready, 30.0):
+        if not spin_until(node, client.service_is_ready, UP_WAIT):
             print("imap demo: /imap/pick_and_place did not appear", file=sys.stderr)
             return 1
         req = PickAndPlace.Request(object_id=args.object, support_id=args.support, seed=args.seed,
