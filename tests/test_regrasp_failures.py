@@ -74,9 +74,6 @@ def test_a_goal_no_regrasp_path_reaches_ends_with_no_regrasp_and_the_box_where_i
         assert np.abs(_at_rest(client) - q0).max() < 1e-9
 
 
-@pytest.mark.xfail(reason="the kit ends an interrupted activity that has not stopped within 10 s with "
-                          "genom::internal_error: the put-back after an abort (SP_op, CT_op, PP_op, the carry) takes "
-                          "longer (issue 12 open; src/genom's stop deadline vs the abort's recovery)", strict=False)
 def test_an_abort_during_the_carry_to_the_intermediate_placement_puts_the_box_down_released(client):
     from genom.convert import configuration, mesh_arrays, pose_matrix
     from imap_interfaces.msg import GenomState

@@ -38,6 +38,9 @@ CLIENTS = [Client("SG_op", PlanGraspSet, "/{gp}/plan_grasp_set"),
     + [Client(f"abort_{m}", AbortActivity, f"/{{{m}}}/abort_activity") for m in MODULES]   # calls given up
 
 
+PUT_BACK_TIMEOUT = 300.0  # s an aborted task may take to stop: it puts a held object down first (SP_op,
+                          # CT_op, PP_op, the carry, open, detach: issue 12's recovery), not 10 s
+
 def init(m):
     return SimpleNamespace(state=ImapState())
 
@@ -113,7 +116,7 @@ component = Component(
     posters=[Poster("state", ImapState)],
     tasks=[Task("supervisor", period=0.01)],
     services=[
-        Activity("pick_and_place", PickAndPlace, task="supervisor", validate=check,
+        Activity("pick_and_place", PickAndPlace, task="supervisor", validate=check, stop_timeout=PUT_BACK_TIMEOUT,
                  throws=["unknown_object", "no_placement", "no_grasp", "needs_regrasp", "no_regrasp", "no_path",
                          "execution_failed", "grasp_failed", "world_model", "module_lost", "timeout"],
                  codels={"start": start, "world": world, "step": step, "stop": stop}),
