@@ -2,6 +2,7 @@
 location of the object and robots"), as YAML. No ROS here: gP's benchmarks and tests call it.
 
     robot: {end_effector: gripper3, base: [x, y, theta], arm: [j1, ..., j6]}   # arm optional
+    robots: {qarm2: {...}}       # more robots by instance (as robot); human: {pose: [x, y, theta]}
     fixed:                       # furniture: obstacles, never grasped
       - id: table
         box: [sx, sy, sz]        # or source: a mesh file (relative to this file) / ycb:<name>,
@@ -35,7 +36,7 @@ import trimesh
 import yaml
 from scipy.spatial.transform import Rotation
 
-from . import limits as L
+from . import agents, limits as L
 from . import mesh_source
 from .errors import ObjmodError
 
@@ -82,6 +83,12 @@ class Scene:
     path: str
     objects: list[Part] = field(default_factory=list)    # fixed parts first, then movable ones
     robot_start: RobotStart = RobotStart()
+    robots: dict = field(default_factory=dict)   # more robots: {instance: RobotStart} (agents.py)
+    human: tuple | None = None                   # a human's (x, y, theta)
+
+    def start_of(self, instance: str, first: str = "qarm") -> RobotStart:
+        """The start of robot `instance` (the first robot's is `robot`)."""
+        return self.robot_start if instance == first else self.robots[instance]
 
     @property
     def fixed(self) -> list[Part]:
@@ -131,8 +138,8 @@ def load(path: str, limits: L.Limits = L.Limits()) -> Scene:
             doc = yaml.load(f, Loader=_Yaml12Bools) or {}
     except (OSError, yaml.YAMLError) as e:
         raise ObjmodError("objmod::unreadable_scene", f"{path}: {e}") from None
-    if not isinstance(doc, dict) or set(doc) - {"robot", "fixed", "objects"}:
-        raise bad(path, "a scene is a mapping of robot, fixed, objects")
+    if not isinstance(doc, dict) or set(doc) - {"robot", "robots", "human", "fixed", "objects"}:
+        raise bad(path, "a scene is a mapping of robot, robots, human, fixed, objects")
     base_dir = os.path.dirname(os.path.abspath(path))
     entries = {k: doc.get(k) or [] for k in ("fixed", "objects")}
     if not all(isinstance(v, list) for v in entries.values()) or sum(map(len, entries.values())) > MAX_PARTS:
@@ -146,7 +153,8 @@ def load(path: str, limits: L.Limits = L.Limits()) -> Scene:
     dup = sorted({i for i in ids if ids.count(i) > 1})
     if dup:
         raise bad(path, f"ids used twice: {dup}")
-    return Scene(path=os.path.abspath(path), objects=parts, robot_start=_robot(doc.get("robot"), path))
+    return Scene(path=os.path.abspath(path), objects=parts, robot_start=_robot(doc.get("robot"), path),
+                 robots=agents.robots(doc, path, _robot), human=agents.human(doc, path, _numbers))
 
 
 def to_obstacles(scene: Scene) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]:
@@ -285,8 +293,8 @@ def _part(e, base_dir, where, fixed: bool, supports: dict, limits: L.Limits) -> 
                 support=bool(e.get("support", False)), density=density)
 
 
-def _robot(r, path) -> RobotStart:
-    where = f"{path}: robot"
+def _robot(r, path, where=None) -> RobotStart:
+    where = where or f"{path}: robot"
     if r is None:
         return RobotStart()
     if not isinstance(r, dict) or set(r) - {"end_effector", "base", "arm"}:

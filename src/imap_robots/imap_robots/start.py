@@ -1,0 +1,25 @@
+"""A robot instance's start pose from a scene file (objmod_node.scene_file's `robot` for the first
+robot, `robots.<instance>` for the others), read without loading the scene's meshes: qarm starts
+there. ObjMod validates the whole file when it loads the scene."""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import yaml
+
+
+def scene_start(path: str, instance: str, first: str = "qarm") -> tuple[np.ndarray, np.ndarray | None]:
+    """(base (x, y, theta), arm j1..j6 or None) of `instance` in the scene file; ValueError if absent."""
+    if not os.path.isabs(path) and not os.path.exists(path) and "IMAP_ROOT" in os.environ:
+        path = os.path.join(os.environ["IMAP_ROOT"], path)   # as ObjMod finds it
+    with open(path) as f:
+        doc = yaml.safe_load(f) or {}
+    spec = doc.get("robot") if instance == first else (doc.get("robots") or {}).get(instance)
+    if not isinstance(spec, dict):
+        raise ValueError(f"{path}: no robot {instance!r} (robot: the first, robots.<instance>: the others)")
+    base = np.asarray(spec.get("base", (0.0, 0.0, 0.0)), float)
+    arm = np.asarray(spec["arm"], float) if "arm" in spec else None
+    if base.shape != (3,) or (arm is not None and arm.shape != (6,)):
+        raise ValueError(f"{path}: {instance}: base is [x, y, theta], arm [j1..j6]")
+    return base, arm
