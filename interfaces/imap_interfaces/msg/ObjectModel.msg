@@ -14,3 +14,6 @@ bool support                         # fixed, and its upward faces are support s
 bool attached                        # held by the robot: it follows the tool frame
 geometry_msgs/Pose pose_in_tool      # when attached: the object frame in the tool frame
 uint32 revision                      # ObjMod's count of this object's mesh changes (not of its pose)
+string[] held_by                     # the robot instances whose tool holds it (a two-hand hold: two), the one
+                                     # its pose follows first; pose_in_tool is in that one's tool frame
+geometry_msgs/Pose[] poses_in_tools  # the object frame in each holder's tool frame (held_by order)

@@ -21,19 +21,20 @@ from trajectory_msgs.msg import JointTrajectory
 
 from genom import ETHER, Activity, BadInput, Component, GenomError, Input, Pause, Poster, Task, convert
 from imap_interfaces.msg import Grasp, ObjectModel as ObjectModelMsg, Objects
-from imap_interfaces.srv import (CheckCompatibility, Decompose, PlanDoubleGrasp, PlanGrasp, PlanGraspSet, PlanPath,
-                                 Regrasp, StablePlacements)
+from imap_interfaces.srv import (CheckCompatibility, Decompose, ExchangeConfigurations, PlanDoubleGrasp, PlanGrasp,
+                                 PlanGraspSet, PlanPath, Regrasp, StablePlacements)
 from imap_core.friction import DEFAULT_FRICTION
 from imap_robots import fingertip_placement, joint_state, load
 from imap_robots.scene import Scene
 
-from . import decomposition, motions, path_planning, placements, regrasp as rg
+from . import decomposition, exchange_op, motions, path_planning, placements, regrasp as rg, robots
 from .checks import check, check_decompose, check_double, check_path, check_regrasp, object_given
 from .compatibility import placing_configuration
 from .double_grasp import plan_double, too_small
 from .msgs import counts_msg, grasp_msg, meshes_msg, path_msg, placement_msgs, regrasp_counts, step_msgs
 from .nonconvex import plan_by_parts
 from .planner import with_linf
+from .reach import finger_joints
 from .world import WorldModel
 
 SET_SIZE = 20
@@ -74,9 +75,19 @@ def _target(a, objs, object_id, mesh=None, pose=None):
     return (*a.ids.world.model(o), o.pose)
 
 
+def _state(a):
+    """The /<robot>/state of the request's robot (robots.py)."""
+    return robots.state(a, getattr(a.req, "robot", ""))
+
+
+def _world(a, extra=()):
+    """ObjMod's world, the request's extra obstacles and every other robot where it is (robots.py)."""
+    return {**a.ids.world.update(a.read("objects"), extra), **robots.others(a, getattr(a.req, "robot", ""))}
+
+
 def _current(a, robot, msg=None):
-    """The robot's configuration: `msg`'s joints over the current state (/qarm/state)."""
-    state = a.read("state")
+    """The robot's configuration: `msg`'s joints over the current state (/<robot>/state)."""
+    state = _state(a)
     q = robot.neutral()
     if state is not None:
         try:
@@ -93,7 +104,7 @@ def _current(a, robot, msg=None):
 
 def _base(a, robot):
     """The base pose of the current state, None if there is none (or it is another robot's)."""
-    state = a.read("state")
+    state = _state(a)
     try:
         return None if state is None else convert.configuration(robot, state)[robot.base_idx]
     except ValueError:
@@ -103,7 +114,7 @@ def _base(a, robot):
 def _search(a, collect):
     """GP_op / SG_op's search: (robot, model, pose, world, grasps, friction)."""
     r = a.req
-    objs = a.ids.world.update(a.read("objects"), r.obstacles)
+    objs = _world(a, r.obstacles)
     model, note, pose = _target(a, dict(objs), r.object_id, r.mesh, r.pose)
     robot = load(r.end_effector or "gripper3")
     start = None if r.free_hand else _base(a, robot)
@@ -164,7 +175,7 @@ def plan_path(a):
         bad = joint_state.limit_violations(robot, np.arange(len(q)), q)
         if bad:
             raise BadInput(f"{name} out of the joint limits: {bad}")
-    objs = a.ids.world.update(a.read("objects"), r.obstacles)
+    objs = _world(a, r.obstacles)
     planners, fingers, in_tool, ends = a.ids.world.planners, start[robot.finger_idx], None, None
     if r.holding:
         _known(objs, r.holding)
@@ -189,7 +200,7 @@ def plan_path(a):
 def stable_placements(a):
     r = a.req
     object_given(r)
-    objs = a.ids.world.update(a.read("objects"))
+    objs = _world(a)
     model, _, _ = _target(a, dict(objs), r.object_id, r.mesh)
     support = objs.get(r.support_id)
     if support is None:
@@ -211,7 +222,7 @@ def stable_placements(a):
 def check_compatibility(a):
     r = a.req
     robot = load(r.grasp.end_effector or "gripper3")
-    objs = a.ids.world.update(a.read("objects"))
+    objs = _world(a)
     _known(objs, r.object_id)
     held = objs.pop(r.object_id)
     if not r.grasp.configuration.name:
@@ -220,7 +231,7 @@ def check_compatibility(a):
     grasp_in_object = np.linalg.inv(held.pose) @ convert.pose_matrix(r.grasp.grasp_frame)
     scene = Scene(robot, [(k, o.solid, None, o.pose) for k, o in objs.items()],
                   attached=(r.object_id, held.bvh, None, np.linalg.inv(grasp_in_object)))
-    start_base = _current(a, robot)[robot.base_idx] if a.read("state") is not None else None
+    start_base = _current(a, robot)[robot.base_idx] if _state(a) is not None else None
     q, tool = placing_configuration(robot, scene, grasp_in_object, convert.pose_matrix(r.target),
                                     q_grasp[robot.finger_idx], seed=r.seed, start_base=start_base)
     a.rep.tool_frame = convert.pose_msg(tool)
@@ -234,7 +245,7 @@ def check_compatibility(a):
 def decompose(a):
     t0 = time.perf_counter()
     r = a.req
-    model, _, _ = _target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh)
+    model, _, _ = _target(a, _world(a), r.object_id, r.mesh)
     parts, a.rep.backend = decomposition.od_parts(model.mesh, r.method, r.axis, r.threshold)
     a.rep.parts, a.rep.volumes = meshes_msg(parts), [float(p.volume) for p in parts]
     a.rep.concavity = decomposition.concavity(model.mesh)
@@ -244,7 +255,7 @@ def decompose(a):
 
 def plan_double_grasp(a):
     r = a.req
-    model, _, pose = _target(a, a.ids.world.update(a.read("objects")), r.object_id, r.mesh, r.pose)
+    model, _, pose = _target(a, _world(a), r.object_id, r.mesh, r.pose)
     giver = load(r.end_effector or "gripper3")
     receiver = load(r.second_end_effector or giver.end_effector)
     mu = r.friction or DEFAULT_FRICTION
@@ -258,6 +269,9 @@ def plan_double_grasp(a):
                          f"{tried} gave two grasps with the hands apart: {counts.summary()}")
     a.rep.first = grasp_msg(giver, r.object_id, with_linf(model, pose, first, mu), True)
     a.rep.second = grasp_msg(receiver, r.object_id, with_linf(model, pose, second, mu), True)
+    for msg, robot, g in ((a.rep.first, giver, first), (a.rep.second, receiver, second)):   # the hand's joints
+        msg.configuration = JointState(name=list(robot.finger_names),
+                                       position=[float(x) for x in finger_joints(robot, g.fingers)])
     a.rep.components = meshes_msg(parts)
     return ETHER
 
@@ -265,7 +279,7 @@ def plan_double_grasp(a):
 def regrasp(a):
     """RG_op (thesis 2.1.7): the manipulation graph of gp_node.regrasp, from where the object rests."""
     r = a.req
-    objs = a.ids.world.update(a.read("objects"))
+    objs = _world(a)
     _known(objs, r.object_id)
     held = objs.pop(r.object_id)
     supports = {k: o.world_vertices() for k, o in objs.items() if o.msg.support}
@@ -297,9 +311,10 @@ def _codels(plan, *fields):
 
 component = Component(
     name="gp",
-    parameters={"qarm": "qarm", "objmod": "objmod"},
+    parameters={"qarm": "qarm", "qarm2": "qarm2", "objmod": "objmod"},   # the robots: robots.py
     init=init,
-    inputs=[Input("objects", "/{objmod}/objects", Objects), Input("state", "/{qarm}/state", JointState)],
+    inputs=[Input("objects", "/{objmod}/objects", Objects), Input("state", "/{qarm}/state", JointState),
+            Input("state2", "/{qarm2}/state", JointState)],
     posters=[Poster("grasp", Grasp), Poster("path", JointTrajectory)],
     tasks=[Task("planner")],
     services=[
@@ -326,6 +341,9 @@ component = Component(
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_double_grasp",
                          "no_partition", "timeout"],
                  codels=_codels(plan_double_grasp, "object_id")),
+        Activity("exchange_configurations", ExchangeConfigurations, task="planner", validate=exchange_op.check,
+                 throws=["unknown_object", "no_robot_state", "no_exchange", "not_watertight", "degenerate_mesh"],
+                 codels=_codels(exchange_op.exchange_configurations, "object_id")),
         Activity("decompose", Decompose, task="planner", validate=check_decompose,
                  throws=["unknown_object", "not_watertight", "degenerate_mesh", "no_partition", "timeout"],
                  codels=_codels(decompose, "object_id")),

@@ -45,11 +45,11 @@ def _start(cmd, log):
     return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, text=True)
 
 
-def _recorder(bag, log):
-    """`imap record bag`, and an event set once it records the topics the run needs."""
+def _recorder(bag, log, topics=RECORDED):
+    """`imap record bag`, and an event set once it records the `topics` the run needs."""
     proc = subprocess.Popen(["imap", "record", bag], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             start_new_session=True, text=True)
-    ready, missing = threading.Event(), set(RECORDED)
+    ready, missing = threading.Event(), set(topics)
 
     def read():
         for line in proc.stdout:
@@ -72,47 +72,30 @@ def _stop(proc, grace: float = 15.0):
         pass
 
 
-def run(args) -> int:
+def run_task(graph, params, modules, topics, args, log, log_path, srv, service, req, intro):
+    """Start `graph` with `params`, record it (waiting for `topics`), send `req` to `service`, stop
+    everything: (reply, seconds of the task), or the exit code of a failure to get there."""
     import rclpy
-
-    from imap_interfaces.srv import PickAndPlace
 
     from .graph import cli_node, spin_until
     from .up import wait_ready
 
-    root = os.environ.get("IMAP_ROOT", os.getcwd())
-    graph = os.path.join(root, "graphs", "imap.yaml")
-    log_path = args.log or os.path.join(root, "ros_ws", "log", "demo.log")
-    os.makedirs(os.path.dirname(log_path), exist_ok=True)
-    os.makedirs(os.path.dirname(os.path.abspath(args.bag)), exist_ok=True)
-    log = open(log_path, "w")
-    t0 = time.monotonic()
-    params = [f"qarm.time_scale:={args.time_scale}", f"objmod.scene:={os.path.abspath(args.scene)}",
-              f"objmod.follow_period:={args.follow_period}"]
     up = _start(["imap", "up", graph] + [x for p in params for x in ("-p", p)], log)
     recorder = None
     try:
-        if wait_ready(["qarm", "xarm", "fingm", "gp", "objmod", "imap"], 60.0):
+        if wait_ready(modules, 60.0 + 5.0 * len(modules)):
             print("imap demo: the graph did not come up (see " + log_path + ")", file=sys.stderr)
             return 1
-        recorder, recording = _recorder(args.bag, log)
+        recorder, recording = _recorder(args.bag, log, topics)
         if not recording.wait(30.0):
             print("imap demo: the recorder did not find the graph's topics", file=sys.stderr)
             return 1
         node = cli_node("demo")
-        client = node.create_client(PickAndPlace, "/imap/pick_and_place")
+        client = node.create_client(srv, service)
         if not spin_until(node, client.service_is_ready, 30.0):
-            print("imap demo: /imap/pick_and_place did not appear", file=sys.stderr)
+            print(f"imap demo: {service} did not appear", file=sys.stderr)
             return 1
-        req = PickAndPlace.Request(object_id=args.object, support_id=args.support, seed=args.seed,
-                                   end_effector=args.end_effector)
-        req.target.position.x, req.target.position.y = args.x, args.y
-        req.target.orientation.w = 1.0
-        goal = f"on {args.support} near ({args.x}, {args.y})"
-        if args.pose:
-            req.support_id, req.target, goal = "", _pose(args.pose), f"at {args.pose}"
-        print(f"imap demo: pick {args.object} and place it {goal} "
-              f"[scene {os.path.relpath(args.scene, root)}, seed {args.seed}, time scale {args.time_scale}]")
+        print(intro)
         t_task = time.monotonic()
         future = client.call_async(req)
         if not spin_until(node, future.done, args.timeout):
@@ -127,10 +110,36 @@ def run(args) -> int:
         _stop(up)
         log.close()
         rclpy.try_shutdown()
-    print(f"{'state':<14} {'operator':<8} {'flag':<5} {'s':>7}  detail")
-    for c in rep.calls:
-        note = c.exception + (": " if c.exception and c.detail else "") + c.detail
-        print(f"{c.state:<14} {c.name:<8} {str(c.flag).lower():<5} {c.seconds:7.2f}  {note[:90]}")
+    return rep, task
+
+
+def run(args) -> int:
+    from imap_interfaces.srv import PickAndPlace
+
+    root = os.environ.get("IMAP_ROOT", os.getcwd())
+    graph = os.path.join(root, "graphs", "imap.yaml")
+    log_path = args.log or os.path.join(root, "ros_ws", "log", "demo.log")
+    os.makedirs(os.path.dirname(log_path), exist_ok=True)
+    os.makedirs(os.path.dirname(os.path.abspath(args.bag)), exist_ok=True)
+    log = open(log_path, "w")
+    t0 = time.monotonic()
+    params = [f"qarm.time_scale:={args.time_scale}", f"objmod.scene:={os.path.abspath(args.scene)}",
+              f"objmod.follow_period:={args.follow_period}"]
+    req = PickAndPlace.Request(object_id=args.object, support_id=args.support, seed=args.seed,
+                               end_effector=args.end_effector)
+    req.target.position.x, req.target.position.y = args.x, args.y
+    req.target.orientation.w = 1.0
+    goal = f"on {args.support} near ({args.x}, {args.y})"
+    if args.pose:
+        req.support_id, req.target, goal = "", _pose(args.pose), f"at {args.pose}"
+    intro = (f"imap demo: pick {args.object} and place it {goal} "
+             f"[scene {os.path.relpath(args.scene, root)}, seed {args.seed}, time scale {args.time_scale}]")
+    out = run_task(graph, params, ["qarm", "xarm", "fingm", "gp", "objmod", "imap"], RECORDED, args, log,
+                   log_path, PickAndPlace, "/imap/pick_and_place", req, intro)
+    if isinstance(out, int):
+        return out
+    rep, task = out
+    print_calls(rep.calls)
     steps = [c.detail for c in rep.calls if c.state in ("regrasp_step", "regrasp_final") and c.flag]
     for i, step in enumerate(steps):
         print(("regrasp: " if i == 0 else "         ") + step)
@@ -148,14 +157,25 @@ def run(args) -> int:
           f"(planning {planning:.1f} s, execution {motion:.1f} s); whole demo {wall:.1f} s")
     print(f"object at ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}): {d * 1000:.1f} mm and {math.degrees(ang):.2f} deg "
           f"from the target -> {'OK' if ok else 'FAILED'}; recorded {args.bag}")
-    from .view import run as view   # the run as a rerun recording next to the bag
+    write_summary(args, rep, ok=ok, distance=d, angle=ang, task_seconds=task, wall_seconds=wall,
+                  planning_seconds=planning, execution_seconds=motion)
+    return 0 if ok else 1
+
+
+def print_calls(calls, width: int = 14) -> None:
+    print(f"{'state':<{width}} {'operator':<8} {'flag':<5} {'s':>7}  detail")
+    for c in calls:
+        note = c.exception + (": " if c.exception and c.detail else "") + c.detail
+        print(f"{c.state:<{width}} {c.name:<8} {str(c.flag).lower():<5} {c.seconds:7.2f}  {note[:90]}")
+
+
+def write_summary(args, rep, **fields) -> None:
+    """The run as a rerun recording next to the bag, and the summary as JSON (--json)."""
+    from .view import run as view
 
     view(SimpleNamespace(bag=args.bag, rrd=None, spawn=False))
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"success": bool(rep.success), "exception": rep.exception, "ok": ok, "distance": d,
-                       "angle": ang, "task_seconds": task, "wall_seconds": wall, "planning_seconds": planning,
-                       "execution_seconds": motion, "bag": args.bag,
+            json.dump({"success": bool(rep.success), "exception": rep.exception, **fields, "bag": args.bag,
                        "calls": [{"state": c.state, "name": c.name, "flag": c.flag, "seconds": c.seconds,
                                   "exception": c.exception} for c in rep.calls]}, f, indent=1)
-    return 0 if ok else 1

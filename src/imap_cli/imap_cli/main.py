@@ -71,10 +71,13 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--seed", type=int, default=1)
     d.add_argument("--time-scale", type=float, default=4.0, help="simulated robot time per wall second")
     d.add_argument("--follow-period", type=float, default=0.25, help="s between ObjMod's updates of a held object")
-    d.add_argument("--bag", default="bags/pick_and_place.mcap")
+    d.add_argument("--bag", default=None, help="default bags/<task>.mcap")
+    d.add_argument("--task", choices=("pick_and_place", "hand_over"), default="pick_and_place",
+                   help="hand_over: robot 1 hands the object to robot 2 (graphs/handover.yaml)")
+    d.add_argument("--receiver", default="qarm2", help="hand_over: the receiving robot instance")
     d.add_argument("--json", default=None, help="also write the summary here")
     d.add_argument("--log", default=None, help="the modules' output (default ros_ws/log/demo.log)")
-    d.add_argument("--timeout", type=float, default=180.0)
+    d.add_argument("--timeout", type=float, default=None, help="s for the task's reply (180; hand_over 600)")
 
     w = sub.add_parser("wait", help="wait until modules answer: imap wait gp qarm")
     w.add_argument("modules", nargs="+")
@@ -101,7 +104,12 @@ def main(argv=None) -> int:
     elif args.verb == "up":
         from .up import run
     elif args.verb == "demo":
-        from .demo import run
+        args.bag = args.bag or f"bags/{args.task}.mcap"
+        args.timeout = args.timeout or (600.0 if args.task == "hand_over" else 180.0)
+        if args.task == "hand_over":
+            from .demo_hand_over import run
+        else:
+            from .demo import run
     elif args.verb == "fsm":
         from imap_node.fsm import MACHINES, render
 

@@ -7,13 +7,19 @@ the task with success; `!name` ends it with that exception; `failed` with the ta
 """
 from __future__ import annotations
 
+from .hand_over import HAND_OVER
 from .pick_and_place import PICK_AND_PLACE
 from .stages import failure_name
 
-MACHINES = {"pick_and_place": PICK_AND_PLACE}
+MACHINES = {"pick_and_place": PICK_AND_PLACE, "hand_over": HAND_OVER}
+FIGURES = {"pick_and_place": "thesis Fig. 2.3", "hand_over": "thesis Fig. 2.6; robot 1 qarm gives, robot 2 qarm2 takes"}
 NOTES = {"pick_and_place": (
     "start at 'placements' (or 'grasps' given a target pose). A module lost or late, or an abort: 'halt'",
-    "('halt_held' holding the object). 'failed': the first failure, and where the object is.")}
+    "('halt_held' holding the object). 'failed': the first failure, and where the object is."),
+    "hand_over": (
+    "start at 'double_grasp'. No double grasp or exchange: 'fallback' into pick-and-place's rows ('placements'",
+    "onwards) onto the support nearest the receiver. A module lost or late, or an abort: 'halt' / 'halt_held' stop",
+    "both robots. 'failed': the first failure, and who holds the object.")}
 
 
 def _false(r) -> str:
@@ -27,5 +33,5 @@ def render(name: str) -> str:
     head = ("state", "operator", "request", "flag true", "flag false")
     w = [max(len(c[i]) for c in cols + [head]) for i in range(4)]
     line = "  ".join(f"{{:<{n}}}" for n in w) + "  {}"
-    lines = [f"{name} (thesis Fig. 2.3)", line.format(*head), "-" * (sum(w) + 8 + len(head[4]))]
+    lines = [f"{name} ({FIGURES[name]})", line.format(*head), "-" * (sum(w) + 8 + len(head[4]))]
     return "\n".join(lines + [line.format(*c) for c in cols] + [""] + list(NOTES[name]))

@@ -19,10 +19,11 @@ from trajectory_msgs.msg import JointTrajectory
 
 from genom import ETHER, Activity, BadInput, Client, Component, GenomError, Input, Pause, Poster, Task
 from imap_interfaces.msg import GenomState, ImapState, Objects
-from imap_interfaces.srv import (AbortActivity, Attach, CheckCompatibility, Close, Detach, Open, PickAndPlace, PlanGraspSet,
-                                 PlanPath, Regrasp, StablePlacements, Stop, TrackPath)
+from imap_interfaces.srv import (AbortActivity, Attach, CheckCompatibility, Close, Detach, ExchangeConfigurations,
+                                 HandOver, Open, PickAndPlace, PlanDoubleGrasp, PlanGraspSet, PlanPath, Regrasp,
+                                 StablePlacements, Stop, TrackPath)
 
-from . import stages
+from . import hand_over as ho, stages
 from .pick_and_place import PICK_AND_PLACE, Task as TaskData
 from .watch import MODULES, Watch
 
@@ -35,7 +36,12 @@ CLIENTS = [Client("SG_op", PlanGraspSet, "/{gp}/plan_grasp_set"),
            Client("xarm", TrackPath, "/{xarm}/track_path"),
            Client("close", Close, "/{fingm}/close"), Client("open", Open, "/{fingm}/open"),
            Client("attach", Attach, "/{objmod}/attach"), Client("detach", Detach, "/{objmod}/detach"),
-           Client("stop", Stop, "/{qarm}/stop")] \
+           Client("stop", Stop, "/{qarm}/stop"),
+           # the hand-over (hand_over.py): IGP_op, EC_op, and robot 2's own modules
+           Client("IGP_op", PlanDoubleGrasp, "/{gp}/plan_double_grasp"),
+           Client("EC_op", ExchangeConfigurations, "/{gp}/exchange_configurations"),
+           Client("xarm2", TrackPath, "/{xarm2}/track_path"), Client("close2", Close, "/{fingm2}/close"),
+           Client("open2", Open, "/{fingm2}/open"), Client("stop2", Stop, "/{qarm2}/stop")] \
     + [Client(f"abort_{m}", AbortActivity, f"/{{{m}}}/abort_activity") for m in MODULES]   # calls given up
 
 
@@ -59,10 +65,51 @@ def start(a):
     s.rows, s.call, s.since = stages.table(PICK_AND_PLACE), None, time.monotonic()
     s.watch = Watch({c.name: c.service.split("/")[1].strip("{}") for c in CLIENTS},
                     {m: getattr(a.params, m) for m in MODULES})
-    s.state = "placements" if r.support_id else "grasps"
+    s.state, s.task = ("placements" if r.support_id else "grasps"), "pick_and_place"
     s.t = TaskData(object_id=r.object_id, end_effector=r.end_effector or "gripper3", seed=r.seed,
                support_id=r.support_id, target=r.target, start=r.target)
     return "world"
+
+
+def check_hand_over(c):
+    r = c.req
+    if not r.object_id:
+        raise BadInput("no object_id")
+    giver, receiver = r.giver or ho.ROBOTS[0], r.receiver or ho.ROBOTS[1]
+    if giver not in ho.ROBOTS or receiver not in ho.ROBOTS + (ho.HUMAN,) or giver == receiver:
+        raise BadInput(f"giver {giver!r}, receiver {receiver!r}: two of {', '.join(ho.ROBOTS)} (or the "
+                       f"receiver {ho.HUMAN})")
+    if receiver == ho.HUMAN:
+        raise BadInput("the human receiver is not built yet (issue 13): give a robot")
+    p, q = r.target.position, r.target.orientation
+    if (p.x or p.y or p.z) and not r.support_id and abs(np.linalg.norm([q.x, q.y, q.z, q.w]) - 1.0) > 1e-3:
+        raise BadInput("target orientation is not a unit quaternion")
+
+
+def start_hand_over(a):
+    s, r = a.local, a.req
+    giver, receiver = r.giver or ho.ROBOTS[0], r.receiver or ho.ROBOTS[1]
+    s.rows, s.call, s.since = stages.table(ho.rows(giver, receiver)), None, time.monotonic()
+    s.watch = Watch({c.name: c.service.split("/")[1].strip("{}") for c in CLIENTS},
+                    {m: getattr(a.params, m) for m in MODULES})
+    s.state, s.task = "double_grasp", "hand_over"
+    p = r.target.position
+    s.t = ho.HandTask(object_id=r.object_id, end_effector="gripper3", seed=r.seed, support_id=r.support_id,
+                      target=r.target, start=r.target, giver=giver, receiver=receiver,
+                      carry=bool(r.support_id or p.x or p.y or p.z))
+    return "world"
+
+
+def step_hand_over(a):
+    """One period of the hand-over's machine; the reply says whether it fell back, who holds the object."""
+    t, state = a.local.t, a.read("robot2" if a.local.t.receiver == ho.ROBOTS[1] else "robot")
+    if state is not None and "base_x" in state.name:
+        t.receiver_xy = (state.position[state.name.index("base_x")], state.position[state.name.index("base_y")])
+    out = step(a)
+    a.rep.fallback = t.fallback
+    if t.world and any(o.id == t.object_id for o in t.world.objects):
+        a.rep.held_by = ", ".join(t.holders())
+    return out
 
 
 def world(a):
@@ -75,7 +122,7 @@ def world(a):
         raise GenomError("imap::unknown_object", f"no object {a.req.object_id!r} on /objmod/objects ({ids})")
     s.t.world = objects
     s.t.start, s.begun = s.t.obj().pose, True
-    a.ids.state = ImapState(task="pick_and_place", state=s.state, calls=[])
+    a.ids.state = ImapState(task=s.task, state=s.state, calls=[])
     a.write("state", a.ids.state)
     return "step"
 
@@ -103,10 +150,12 @@ def stop(a):
 
 component = Component(
     name="imap",
-    parameters={"gp": "gp", "xarm": "xarm", "fingm": "fingm", "objmod": "objmod", "qarm": "qarm"},
+    parameters={"gp": "gp", "xarm": "xarm", "fingm": "fingm", "objmod": "objmod", "qarm": "qarm",
+                "xarm2": "xarm2", "fingm2": "fingm2", "qarm2": "qarm2"},   # robot 2 (hand-over)
     init=init,
     inputs=[Input("objects", "/{objmod}/objects", Objects), Input("robot", "/{qarm}/state", JointState),
-            Input("trajectory", "/{xarm}/trajectory", JointTrajectory)]
+            Input("trajectory", "/{xarm}/trajectory", JointTrajectory),
+            Input("robot2", "/{qarm2}/state", JointState), Input("trajectory2", "/{xarm2}/trajectory", JointTrajectory)]
     + [Input(f"life_{m}", f"/{{{m}}}/genom_state", GenomState) for m in MODULES],   # signs of life
     clients=CLIENTS,
     posters=[Poster("state", ImapState)],
@@ -116,6 +165,10 @@ component = Component(
                  throws=["unknown_object", "no_placement", "no_grasp", "needs_regrasp", "no_regrasp", "no_path",
                          "execution_failed", "grasp_failed", "world_model", "module_lost", "timeout"],
                  codels={"start": start, "world": world, "step": step, "stop": stop}),
+        Activity("hand_over", HandOver, task="supervisor", validate=check_hand_over, interrupts=["pick_and_place"],
+                 throws=["unknown_object", "no_double_grasp", "no_placement", "no_grasp", "needs_regrasp", "no_regrasp",
+                         "no_path", "execution_failed", "grasp_failed", "world_model", "module_lost", "timeout"],
+                 codels={"start": start_hand_over, "world": world, "step": step_hand_over, "stop": stop}),
     ],
 )
 

@@ -18,8 +18,8 @@ from imap_interfaces.srv import AbortActivity
 
 LOST_AFTER = 6.0       # s without a module's genom_state
 MOTION_MARGIN = 15.0   # s (wall clock) for the reply once the robot's clock has run the trajectory's duration
-MODULES = ("gp", "xarm", "fingm", "objmod", "qarm")
-DRIVES = {"xarm": ("qarm",), "fingm": ("qarm",)}   # the modules whose requests move the robot through qarm
+MODULES = ("gp", "xarm", "fingm", "objmod", "qarm", "xarm2", "fingm2", "qarm2")   # robot 2: <module>2
+DRIVES = {"xarm": ("qarm",), "fingm": ("qarm",), "xarm2": ("qarm2",), "fingm2": ("qarm2",)}   # they move a qarm
 
 
 @dataclass
@@ -85,8 +85,9 @@ class Watch:
         return ""
 
     def sent(self, a, row, future, deadline: float) -> Call:
+        k = self.clients[row.client][len("xarm"):] if self.clients[row.client].startswith("xarm") else ""
         return Call(row.client, row.request.split()[0].rsplit("/", 1)[-1], future, time.monotonic(), deadline,
-                    a.read("trajectory"))
+                    a.read(f"trajectory{k}"))
 
     def cancel(self, a, call: Call) -> None:
         """Abort the remote activity of a call the supervisor gives up on (its module's genom_state
@@ -103,13 +104,15 @@ class Watch:
     def overdue(self, a, call: Call) -> str:
         """Why the call is past its deadline ("" if it is not)."""
         waited = time.monotonic() - call.sent
-        if self.clients[call.client] == "xarm":
-            trajectory = a.read("trajectory")
+        module = self.clients[call.client]
+        if module in ("xarm", "xarm2"):
+            k = module[len("xarm"):]   # robot 2's xarm2 runs on qarm2's clock
+            trajectory = a.read(f"trajectory{k}")
             if call.motion is None and trajectory is not None and trajectory is not call.trajectory:
-                call.motion = (stamp(a.read("robot")), duration(trajectory))
+                call.motion = (stamp(a.read(f"robot{k}")), duration(trajectory))
             if call.motion is not None:
                 start, d = call.motion
-                ran = stamp(a.read("robot")) - start
+                ran = stamp(a.read(f"robot{k}")) - start
                 if ran > d and call.over is None:
                     call.over = time.monotonic()
                 late = call.over is not None and time.monotonic() - call.over > MOTION_MARGIN

@@ -24,8 +24,9 @@ class MessageCache:
         for id in set(self._meshes) - set(ids):
             del self._meshes[id]
 
-    def model_msg(self, model: Model, in_tool=None) -> ObjectModel:
-        """`in_tool`: the pose of an attached object in the tool frame (None: not attached)."""
+    def model_msg(self, model: Model, in_tool=None, holders=None) -> ObjectModel:
+        """`in_tool`: the pose of an attached object in the tool frame (None: not attached); `holders`:
+        {robot: pose in its tool} of the robots holding it, its leader first."""
         c, axes = model.center, model.axes
         msg = ObjectModel(
             id=model.id, source=model.source, mesh=self.mesh(model), pose=convert.pose_msg(model.pose),
@@ -36,4 +37,7 @@ class MessageCache:
             revision=model.revision)
         if in_tool is not None:
             msg.attached, msg.pose_in_tool = True, convert.pose_msg(in_tool)
+        for robot, offset in (holders or {}).items():
+            msg.held_by.append(robot)
+            msg.poses_in_tools.append(convert.pose_msg(offset))
         return msg

@@ -48,7 +48,8 @@ def _scene_models(path: str, limits: L.Limits):
 
 def init(m):
     ids = SimpleNamespace(world=World(), cache=MessageCache(), lock=threading.Lock(),
-                          robot=load(m.params.end_effector), last_state=None,
+                          robots={m.params.qarm: (load(m.params.end_effector), "state"),
+                                  m.params.qarm2: (load(m.params.end_effector2), "state2")}, last_states={},
                           limits=L.Limits(int(m.params.max_faces), int(m.params.max_file_bytes)))
     if m.params.scene:
         try:
@@ -67,31 +68,41 @@ def publish(c) -> None:
     with ids.lock:
         models = list(ids.world.models.values())
         ids.cache.forget_others([x.id for x in models])
-        msg = Objects(objects=[ids.cache.model_msg(x, ids.world.attached.get(x.id)) for x in models])
+        msg = Objects(objects=[ids.cache.model_msg(x, ids.world.attached.get(x.id), ids.world.holders.get(x.id))
+                              for x in models])
     msg.header.stamp = c.module.node.get_clock().now().to_msg()
     msg.header.frame_id = "world"
     c.write("objects", msg)
 
 
-def _tool_pose(ids, state: JointState) -> np.ndarray:
+def _tool_pose(robot, state: JointState) -> np.ndarray:
     """The tool frame in the world for a robot state (joints this robot lacks are ignored)."""
-    robot = ids.robot
     keep = [i for i, n in enumerate(state.name) if n in robot.index and i < len(state.position)]
     msg = JointState(name=[state.name[i] for i in keep], position=[state.position[i] for i in keep])
     return robot.frame_pose(convert.configuration(robot, msg), "tool")
 
 
+def _robot(c, name: str):
+    """(instance, tool pose or None) of a request's robot ("": the first, parameter qarm)."""
+    name = name or c.params.qarm
+    if name not in c.ids.robots:
+        raise BadInput(f"unknown robot {name!r} (one of {sorted(c.ids.robots)})")
+    robot, poster = c.ids.robots[name]
+    state = c.read(poster)
+    return name, None if state is None else _tool_pose(robot, state)
+
+
 def follow(c) -> None:
-    """Permanent codel: attached objects follow the tool on each new robot state."""
-    ids = c.ids
-    state = c.read("state")
-    if state is None or state is ids.last_state:
-        return
-    ids.last_state = state
-    with ids.lock:
-        if not ids.world.attached:
-            return
-        moved = ids.world.follow(_tool_pose(ids, state))
+    """Permanent codel: attached objects follow their leading robot's tool on each new state of it."""
+    ids, moved = c.ids, []
+    for name, (robot, poster) in ids.robots.items():
+        state = c.read(poster)
+        if state is None or state is ids.last_states.get(name):
+            continue
+        ids.last_states[name] = state
+        with ids.lock:
+            if any(ids.world.leader(k) == name for k in ids.world.attached):
+                moved += ids.world.follow(_tool_pose(robot, state), name)
     if moved:
         publish(c)
 
@@ -182,18 +193,22 @@ def set_object_pose(c):
 
 
 def attach(c):
-    state = c.read("state")
+    robot, tool = _robot(c, c.req.robot)
     with c.ids.lock:
-        offset = c.ids.world.attach(c.req.id, None if state is None else _tool_pose(c.ids, state))
+        offset = c.ids.world.attach(c.req.id, tool, robot)
     c.rep.object_in_tool = convert.pose_msg(offset)
+    publish(c)
 
 
 def detach(c):
-    state = c.read("state")
+    robot = _robot(c, c.req.robot)[0] if c.req.robot else ""
     with c.ids.lock:
-        if state is not None and c.req.id in c.ids.world.attached:
-            c.ids.world.follow(_tool_pose(c.ids, state))  # where the tool is now
-        pose = c.ids.world.detach(c.req.id, convert.pose_matrix(c.req.pose) if c.req.set_pose else None)
+        leader = c.ids.world.leader(c.req.id)
+        if leader:   # where its leader's tool is now
+            tool = _robot(c, leader)[1]
+            if tool is not None:
+                c.ids.world.follow(tool, leader)
+        pose = c.ids.world.detach(c.req.id, convert.pose_matrix(c.req.pose) if c.req.set_pose else None, robot)
     c.rep.pose = convert.pose_msg(pose)
     publish(c)
 
@@ -201,9 +216,10 @@ def detach(c):
 component = Component(
     name="objmod",
     parameters={"scene": "", "end_effector": "gripper3", "qarm": "qarm", "follow_period": 0.1,
+                "end_effector2": "gripper3", "qarm2": "qarm2",   # a second robot (hand-over)
                 "max_faces": L.Limits.max_faces, "max_file_bytes": L.Limits.max_file_bytes},
     init=init,
-    inputs=[Input("state", "/{qarm}/state", JointState)],
+    inputs=[Input("state", "/{qarm}/state", JointState), Input("state2", "/{qarm2}/state", JointState)],
     posters=[Poster("objects", Objects)],
     tasks=[Task("follow", period=0.1, permanent=follow, period_parameter="follow_period")],
     services=[

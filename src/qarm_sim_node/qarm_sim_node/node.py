@@ -24,6 +24,7 @@ from genom import convert
 from imap_robots import joint_state, load
 from imap_robots import params as P
 from imap_robots.joint_state import UnknownJoint
+from imap_robots.start import scene_start
 
 from . import motion as M
 from .state_file import save_state, saved_state, state_path
@@ -48,6 +49,11 @@ def init(m):
     q[robot.base_idx] = m.params.base_pose
     if len(m.params.initial_arm) == 6:
         q[robot.arm_idx] = m.params.initial_arm
+    if m.params.scene:   # its start in the scene file (this instance's entry), over base_pose
+        base, arm = scene_start(m.params.scene, m.module.name)
+        q[robot.base_idx] = base
+        if arm is not None:
+            q[robot.arm_idx] = arm
     ids = SimpleNamespace(state_file=state_path(m))
     restored = saved_state(robot, ids.state_file) if ids.state_file else None
     if restored is not None:
@@ -288,7 +294,7 @@ MOTIONS = ["goto", "track", "stop"]
 component = Component(
     name="qarm",
     parameters={"end_effector": "gripper3", "period": 0.01, "time_scale": 1.0,
-                "base_pose": [0.0, 0.0, 0.0], "initial_arm": [0.0], "state_file": ""},
+                "base_pose": [0.0, 0.0, 0.0], "initial_arm": [0.0], "state_file": "", "scene": ""},
     init=init,
     posters=[Poster("state", JointState)],
     tasks=[Task("servo", period=0.01, permanent=servo, period_parameter="period")],

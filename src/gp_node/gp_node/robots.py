@@ -1,0 +1,56 @@
+"""The robots gP plans for: several instances of qarm in one graph (GenoM: several instances of a
+component; thesis 2.4's two robots). A request names its robot (`robot`: an instance such as qarm2;
+empty: the first, parameter `qarm`); gP plans from that robot's /<robot>/state, and every other
+robot, where its own state poster puts it, is an obstacle (imap_robots.bodies: its links as convex
+meshes), so neither robot's plan runs through the other.
+"""
+from __future__ import annotations
+
+from genom import BadInput, convert
+from imap_interfaces.msg import ObjectModel
+from imap_robots import load
+from imap_robots.bodies import link_obstacles
+
+from .world import WorldObject
+
+INPUTS = (("qarm", "state"), ("qarm2", "state2"))   # (module parameter naming the instance, input)
+
+
+def instances(a) -> dict[str, str]:
+    """{robot instance: the input reading its state}."""
+    return {getattr(a.params, p): inp for p, inp in INPUTS}
+
+
+def named(a, name: str) -> str:
+    """The request's robot instance (empty: the first); genom::bad_input for an unknown one."""
+    name = name or a.params.qarm
+    if name not in instances(a):
+        raise BadInput(f"unknown robot {name!r} (one of {sorted(instances(a))})")
+    return name
+
+
+def state(a, name: str):
+    """The latest /<robot>/state of the request's robot (None before the first)."""
+    return a.read(instances(a)[named(a, name)])
+
+
+def end_effector(msg) -> str:
+    """The end effector of a robot state, from its finger joints."""
+    return "barrett" if any(n.startswith("bh_") for n in msg.name) else "gripper3"
+
+
+def others(a, name: str) -> dict[str, WorldObject]:
+    """Every robot but the request's, at its current state, as fixed obstacles {id: WorldObject}."""
+    me, out = named(a, name), {}
+    for instance, inp in instances(a).items():
+        msg = a.read(inp)
+        if instance == me or msg is None:
+            continue
+        robot = load(end_effector(msg))
+        try:
+            q = convert.configuration(robot, msg)
+        except ValueError:
+            continue
+        for link, v, f, pose in link_obstacles(robot, q, instance):
+            out[link] = WorldObject(ObjectModel(id=link, fixed=True, pose=convert.pose_msg(pose)), v, f)
+    return out

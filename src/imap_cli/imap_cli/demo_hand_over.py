@@ -1,0 +1,67 @@
+"""`imap demo --task hand_over`: the hand-over of thesis 2.4 (Fig. 2.6), end to end, every module a
+process: robot 1 takes the object from the living-room table and hands it to robot 2, which puts it
+on the kitchen table (graphs/handover.yaml, scenes/handover.yaml). Recorded like the pick-and-place
+demo (demo.py); succeeds only if the object ends at the receiver's target (1 cm, 5 degrees) after a
+hand-over (not the fallback), with both attaches and the giver's detach after the receiver's attach.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+
+from .demo import ANGLE_TOL, PLANNING, POS_TOL, _distance, print_calls, run_task, write_summary
+
+MODULES = ["qarm", "xarm", "fingm", "qarm2", "xarm2", "fingm2", "gp", "objmod", "imap"]
+PLANNING_OPS = PLANNING | {"IGP_op", "EC_op"}
+RECORDED = ("/imap/hand_over/_service_event", "/imap/state", "/qarm/state", "/qarm2/state", "/objmod/objects")
+
+
+def handed(calls) -> bool:
+    """Both attaches, and the giver's detach after the receiver's attach (successful calls, in order)."""
+    order = [c.state for c in calls if c.flag]
+    return all(s in order for s in ("g_attach", "r_attach", "g_detach")) and \
+        order.index("r_attach") < order.index("g_detach")
+
+
+def run(args) -> int:
+    from genom.convert import quaternion
+    from imap_core.poses import quaternion_angle
+    from imap_interfaces.srv import HandOver
+
+    root = os.environ.get("IMAP_ROOT", os.getcwd())
+    graph = os.path.join(root, "graphs", "handover.yaml")
+    scene = os.path.abspath("scenes/handover.yaml" if args.scene == "scenes/kitchen.yaml" else args.scene)
+    log_path = args.log or os.path.join(root, "ros_ws", "log", "demo_hand_over.log")
+    os.makedirs(os.path.dirname(log_path), exist_ok=True)
+    os.makedirs(os.path.dirname(os.path.abspath(args.bag)), exist_ok=True)
+    log = open(log_path, "w")
+    t0 = time.monotonic()
+    params = [f"{q}.{k}:={v}" for q in ("qarm", "qarm2") for k, v in (("time_scale", args.time_scale), ("scene", scene))]
+    params += [f"objmod.scene:={scene}", f"objmod.follow_period:={args.follow_period}"]
+    req = HandOver.Request(object_id=args.object, giver="qarm", receiver=args.receiver, support_id=args.support,
+                           seed=args.seed)
+    req.target.position.x, req.target.position.y, req.target.orientation.w = args.x, args.y, 1.0
+    intro = (f"imap demo: qarm hands {args.object} to {args.receiver}, which puts it on {args.support} near "
+             f"({args.x}, {args.y}) [scene {os.path.relpath(scene, root)}, seed {args.seed}, time scale "
+             f"{args.time_scale}]")
+    out = run_task(graph, params, MODULES, RECORDED, args, log, log_path, HandOver, "/imap/hand_over", req, intro)
+    if isinstance(out, int):
+        return out
+    rep, task = out
+    print_calls(rep.calls, 16)
+    d = _distance(rep.final_pose, rep.target_pose)
+    ang = quaternion_angle(quaternion(rep.final_pose), quaternion(rep.target_pose))
+    passed = handed(rep.calls)
+    ok = rep.success and not rep.fallback and passed and d <= POS_TOL and ang <= ANGLE_TOL
+    planning = sum(c.seconds for c in rep.calls if c.name in PLANNING_OPS)
+    motion = sum(c.seconds for c in rep.calls if c.name not in PLANNING_OPS)
+    wall = time.monotonic() - t0
+    p = rep.final_pose.position
+    print(f"task: {'done' if rep.success else rep.exception + ': ' + rep.detail}{' (fallback)' if rep.fallback else ''}"
+          f" in {task:.1f} s (planning {planning:.1f} s, execution {motion:.1f} s); whole demo {wall:.1f} s")
+    print(f"object at ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}): {d * 1000:.1f} mm and {math.degrees(ang):.2f} deg "
+          f"from the target, handed over: {passed} -> {'OK' if ok else 'FAILED'}; recorded {args.bag}")
+    write_summary(args, rep, ok=ok, fallback=rep.fallback, handed=passed, distance=d, angle=ang, task_seconds=task,
+                  wall_seconds=wall, planning_seconds=planning, execution_seconds=motion)
+    return 0 if ok else 1

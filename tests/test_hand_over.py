@@ -1,0 +1,98 @@
+"""The hand-over of thesis 2.4 (Fig. 2.6) end to end across every module of graphs/handover.yaml
+(two robots: qarm/xarm/fingm and qarm2/xarm2/fingm2): the demo run and its bag (both robots'
+states, both attaches, the giver's detach after the receiver's attach, the final pose), and the
+fallback of 2.2 on an object no two hands can hold."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.serialization import deserialize_message
+
+from helpers import Graph
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+UP_WAIT = 300.0
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("hand_over")
+    bag, summary = str(out / "run.mcap"), str(out / "summary.json")
+    run = subprocess.run(["imap", "demo", "--task", "hand_over", "--bag", bag, "--json", summary,
+                          "--log", str(out / "demo.log"), "--seed", "1"], cwd=ROOT, capture_output=True, text=True,
+                         timeout=400)
+    return run, bag, json.load(open(summary)) if os.path.exists(summary) else None
+
+
+def test_robot_1_hands_the_soup_can_to_robot_2_which_puts_it_on_the_kitchen_table(demo):
+    run, _, summary = demo
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    assert summary["success"] and summary["ok"] and summary["handed"] and not summary["fallback"]
+    assert summary["distance"] <= 0.01 and summary["angle"] <= math.radians(5)
+    names = {c["name"] for c in summary["calls"]}
+    assert {"IGP_op", "EC_op", "CT_op", "PP_op", "xarm", "fingm", "ObjMod"} <= names
+
+
+def _bag(path):
+    from imap_interfaces.srv import Attach, Detach
+
+    decoders, seen = DecoderFactory(), {"/qarm/state": [], "/qarm2/state": [], "/objmod/objects": [], "events": []}
+    with open(path, "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            t = channel.topic
+            if t in ("/objmod/attach/_service_event", "/objmod/detach/_service_event"):
+                ev = deserialize_message(message.data, Attach.Event if "attach" in t else Detach.Event)
+                seen["events"].append((message.log_time, t.split("/")[2], ev))
+            elif t in ("/qarm/state", "/qarm2/state", "/objmod/objects"):
+                seen[t].append(decoders.decoder_for("cdr", schema)(message.data))
+    return seen
+
+
+def test_the_bag_shows_both_robots_moving_the_two_hand_hold_and_the_giver_letting_go_last(demo):
+    _, bag, summary = demo
+    seen = _bag(bag)
+    for robot in ("/qarm/state", "/qarm2/state"):
+        q = np.array([m.position for m in seen[robot]])
+        assert len(q) > 10 and np.abs(q - q[0]).max() > 0.1, robot     # each robot moved
+    # requests (a service event with a request) and successful replies, in time order
+    calls = [(kind, ev.request[0].robot) for _, kind, ev in sorted(seen["events"], key=lambda e: e[0]) if ev.request]
+    replies = [(kind, ev.response[0].success) for _, kind, ev in sorted(seen["events"], key=lambda e: e[0])
+               if ev.response]
+    assert calls[:3] == [("attach", "qarm"), ("attach", "qarm2"), ("detach", "qarm")], calls
+    assert all(ok for _, ok in replies), replies
+    holds = [tuple(o.held_by) for m in seen["/objmod/objects"] for o in m.objects if o.id == "soup_can"]
+    assert ("qarm", "qarm2") in holds and ("qarm2",) in holds
+    assert holds.index(("qarm2",)) > holds.index(("qarm", "qarm2")) > holds.index(("qarm",))
+    can = next(o for o in seen["/objmod/objects"][-1].objects if o.id == "soup_can")
+    assert not can.held_by and 1.55 < can.pose.position.y < 2.45 and abs(can.pose.position.x) < 0.45
+    assert 0.72 < can.pose.position.z < 0.85   # resting on the kitchen table's top (0.72 m)
+
+
+def test_an_object_no_two_hands_can_hold_falls_back_to_pick_and_place_near_the_receiver(client):
+    from geometry_msgs.msg import Pose
+    from imap_interfaces.srv import HandOver, LoadObject
+
+    with Graph(os.path.join(ROOT, "graphs", "handover.yaml"), "--timeout", str(UP_WAIT), "-p", "qarm.time_scale:=4.0",
+               "-p", "qarm2.time_scale:=4.0", timeout=UP_WAIT):
+        pose = Pose()
+        pose.position.x, pose.position.y, pose.position.z, pose.orientation.w = 1.15, 0.2, 0.7275, 1.0
+        loaded = client.call(LoadObject, "/objmod/load_object", id="dice", source="box:0.015,0.015,0.015", pose=pose)
+        assert loaded.success, loaded.detail
+        reply = client.call(HandOver, "/imap/hand_over", timeout=300, object_id="dice", giver="qarm",
+                            receiver="qarm2", seed=1)
+        assert reply.success and reply.fallback, (reply.exception, reply.detail)
+        states = [c.state for c in reply.calls]
+        assert states[:3] == ["double_grasp", "fallback", "placements"]
+        assert not reply.calls[0].flag and "no_double_grasp" in reply.calls[0].exception
+        assert "kitchen_table" in reply.calls[1].detail          # the support nearest robot 2
+        p = reply.final_pose.position
+        assert 1.55 < p.y < 2.45 and abs(p.x) < 0.45 and not reply.held_by
+        bad = client.call(HandOver, "/imap/hand_over", timeout=30, object_id="dice", giver="qarm", receiver="qarm")
+        assert not bad.success and bad.exception == "genom::bad_input"

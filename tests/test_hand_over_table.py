@@ -1,0 +1,167 @@
+"""The hand-over machine (thesis 2.4, Fig. 2.6; imap_node.hand_over) on the stage runner, without ROS:
+scripted replies stand in for the modules. Robot-to-robot: the giver's modules then the receiver's, the
+receiver attached before the giver lets go; no double grasp: the pick-and-place fallback onto the
+support nearest the receiver; a lost module stops both robots."""
+from __future__ import annotations
+
+import time
+
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from imap_interfaces.msg import ExchangeConfiguration, Grasp, Placement
+from imap_interfaces.srv import HandOver
+from imap_node import fsm, stages, watch
+from imap_node.hand_over import HAND_OVER, HandTask, rows
+from imap_node.node import CLIENTS
+from test_supervisor_stages import Fake, _pose
+
+GIVER = ["double_grasp", "giver_grasp", "exchange", "g_transit", "g_approach", "g_close", "g_attach", "g_transfer",
+         "g_carry"]
+MEET = ["r_transit", "r_approach", "r_close", "r_attach", "g_open", "g_detach", "g_retreat", "g_leave", "may_carry"]
+CARRY = ["on_support", "r_placements", "r_compatibility", "r_transfer", "r_carry", "r_open", "r_detach", "r_retreat",
+         "r_leave"]
+
+
+class HandFake(Fake):
+    def __init__(self, answer, giver="qarm", receiver="qarm2", support_id="kitchen_table"):
+        super().__init__(answer)
+        can = self.inputs["objects"].objects[0]
+        target = _pose(0.0, 1.75, 0.77) if support_id else _pose(0.0, 0.0, 0.0)
+        self.rep = HandOver.Response()
+        self.local.rows, self.local.state = stages.table(rows(giver, receiver)), "double_grasp"
+        self.local.t = HandTask("can", "gripper3", 1, support_id, target, can.pose, giver=giver, receiver=receiver,
+                                carry=bool(support_id))
+        self.local.t.receiver_xy = (0.3, 1.5)
+
+
+def _ok(fake, client, req):
+    srv = next(c.type for c in CLIENTS if c.name == client)
+    reply = srv.Response(success=True)
+    can = fake.inputs["objects"].objects[0]
+    if client == "IGP_op":
+        reply.first, reply.second = Grasp(object_id="can", quality=1.0), Grasp(object_id="can", quality=2.0)
+    elif client == "EC_op":
+        reply.configurations = [ExchangeConfiguration(giver=JointState(name=["j1"], position=[0.1]),
+                                                      receiver=JointState(name=["j1"], position=[0.2]))] * 2
+    elif client == "SP_op":
+        reply.placements = [Placement(pose=_pose(0.1, 1.8, 0.77))]
+    elif client == "SG_op":
+        reply.grasps = [Grasp(object_id="can")]
+    elif client == "PP_op":
+        reply.path = JointTrajectory(joint_names=["j1"], points=[JointTrajectoryPoint(positions=[0.0])])
+    elif client == "attach":
+        can.held_by.append(req.robot or "qarm")
+        can.attached = True
+    elif client == "detach":
+        can.held_by = [r for r in can.held_by if req.robot and r != req.robot]
+        can.attached = bool(can.held_by)
+    fake.requests.append((client, req))
+    return reply
+
+
+def _run(fake):
+    fake.requests = []
+    return fake.run()
+
+
+def test_robot_to_robot_runs_each_robot_s_rows_on_its_own_modules_and_the_giver_lets_go_last():
+    fake = HandFake(_ok)
+    assert _run(fake) == (None, "")
+    assert fake.states == GIVER + MEET + CARRY
+    sent = [c for c, _ in fake.requests]
+    assert sent.count("xarm") == 3 and sent.count("xarm2") == 3            # approach, carry, leave each
+    assert sent.index("close2") > sent.index("close") and "open2" in sent and "close" in sent
+    attaches = [(c, r.robot) for c, r in fake.requests if c in ("attach", "detach")]
+    assert attaches == [("attach", "qarm"), ("attach", "qarm2"), ("detach", "qarm"), ("detach", "qarm2")]
+    robots = [r.robot for c, r in fake.requests if c in ("PP_op", "CT_op")]
+    assert robots == ["qarm", "qarm", "qarm", "qarm2", "qarm", "qarm2", "qarm2", "qarm2"]
+    # the receiver's transit goes to the exchange configuration's receiver, the giver's transfer to its giver
+    pp = [r for c, r in fake.requests if c == "PP_op"]
+    assert pp[1].holding == "can" and pp[1].goal.position[0] == 0.1 and pp[2].goal.position[0] == 0.2
+    assert not fake.local.t.fallback
+
+
+def test_a_grasp_that_cannot_pick_it_where_it_rests_goes_to_the_receiver():
+    def answer(fake, client, req):
+        if client == "CT_op" and req.grasp.quality == 1.0 and req.robot == "qarm":
+            fake.requests.append((client, req))
+            return next(c.type for c in CLIENTS if c.name == client).Response(success=False,
+                                                                              exception="gp::incompatible")
+        return _ok(fake, client, req)
+    fake = HandFake(answer)
+    assert _run(fake) == (None, "")
+    assert fake.states[:5] == ["double_grasp", "giver_grasp", "swap_grasps", "giver_grasp", "exchange"]
+    ec = next(r for c, r in fake.requests if c == "EC_op")
+    assert ec.first.quality == 2.0 and ec.second.quality == 1.0   # the giver holds it with the second
+
+
+def test_a_placement_the_receiver_cannot_hold_it_at_is_followed_by_the_next():
+    def answer(fake, client, req):
+        if client == "SP_op":
+            fake.requests.append((client, req))
+            return next(c.type for c in CLIENTS if c.name == client).Response(
+                success=True, placements=[Placement(pose=_pose(0.1, 1.8, 0.77)), Placement(pose=_pose(0.2, 1.8, 0.77))])
+        if client == "CT_op" and req.robot == "qarm2" and req.target.position.x == 0.1:
+            return next(c.type for c in CLIENTS if c.name == client).Response(success=False,
+                                                                              exception="gp::incompatible")
+        return _ok(fake, client, req)
+    fake = HandFake(answer)
+    assert _run(fake) == (None, "")
+    assert "r_next_spot" in fake.states and fake.local.t.target.position.x == 0.2
+
+
+def test_without_a_target_the_receiver_keeps_it():
+    fake = HandFake(_ok, support_id="")
+    assert _run(fake) == (None, "")
+    assert fake.states == GIVER + MEET
+    assert fake.local.t.holders() == ["qarm2"]
+
+
+def test_robot_2_gives_to_robot_1_with_the_modules_swapped():
+    fake = HandFake(_ok, giver="qarm2", receiver="qarm", support_id="")
+    assert _run(fake) == (None, "")
+    sent = [c for c, _ in fake.requests]
+    assert sent.index("close2") < sent.index("close") and sent.index("open2") > sent.index("close")
+
+
+def test_no_double_grasp_falls_back_to_pick_and_place_onto_the_support_nearest_the_receiver():
+    def answer(fake, client, req):
+        if client == "IGP_op":
+            fake.requests.append((client, req))
+            srv = next(c.type for c in CLIENTS if c.name == client)
+            return srv.Response(success=False, exception="gp::no_double_grasp", detail="too small for two hands")
+        return _ok(fake, client, req)
+    fake = HandFake(answer)
+    assert _run(fake) == (None, "")
+    assert fake.states[:3] == ["double_grasp", "fallback", "placements"]
+    assert fake.local.t.fallback and fake.local.t.support_id == "kitchen_table"   # nearest (0.3, 1.5)
+    assert "xarm2" not in [c for c, _ in fake.requests]
+    assert fake.states[-1] == "leave"
+
+
+def test_a_module_lost_during_the_exchange_stops_both_robots(monkeypatch):
+    monkeypatch.setattr(watch, "LOST_AFTER", 0.05)
+
+    def answer(fake, client, req):
+        return None if client == "xarm2" else _ok(fake, client, req)   # xarm2 never replies: it died
+    fake = HandFake(answer)
+    fake.local.watch.seen = {m: (fake.inputs[f"life_{m}"], time.monotonic() + (m != "xarm2") * 1e6)
+                             for m in watch.MODULES}   # only xarm2 falls silent
+    fake.requests = []
+    name, detail = fake.run(periods=10**7)
+    assert name == "imap::module_lost" and "xarm2 was lost during /xarm2/track_path" in detail
+    assert fake.states[-3:] == ["r_approach", "halt", "halt_2"]
+    assert fake.sent[-2:] == ["stop", "stop2"]
+    assert "can is held by qarm" in detail
+
+
+def test_the_table_is_closed_and_printed_by_imap_fsm():
+    table = stages.table(HAND_OVER)
+    for r in HAND_OVER:
+        for nxt in (r.on_true, r.on_false):
+            assert stages.is_terminal(nxt) or nxt in table, (r.state, nxt)
+        assert r.client == "" or (r.client in {c.name for c in CLIENTS} and r.deadline is not None), r.state
+    text = fsm.render("hand_over")
+    assert "Fig. 2.6" in text and "/xarm2/track_path" in text and "/gp/exchange_configurations" in text
+    assert {"xarm2", "fingm2", "qarm2"} <= set(watch.MODULES)
