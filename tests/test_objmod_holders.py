@@ -79,3 +79,57 @@ def test_a_bad_robots_entry_is_refused(tmp_path):
     bad.write_text("robots: {qarm2: {base: [0, 0]}}\n")
     with pytest.raises(ObjmodError):
         scene_file.load(str(bad))
+
+
+def test_objmod_s_requests_name_the_robot_and_its_poster_says_who_holds_it():
+    """ObjMod's attach/detach codels and follow task (objmod_node.node), a context standing in for the module."""
+    import threading
+    from types import SimpleNamespace
+
+    import trimesh
+    from rclpy.clock import Clock
+
+    from genom import GenomError, convert
+    from imap_interfaces.srv import Attach, Detach
+    from imap_robots import load
+    from objmod_node import node as objmod
+    from objmod_node.msgs import MessageCache
+
+    robot = load("gripper3")
+
+    def state(x):
+        q = robot.neutral()
+        q[robot.base_idx] = (x, 0.0, 0.0)
+        return convert.joint_state(robot, q)
+
+    box = trimesh.creation.box((0.05, 0.05, 0.1))
+    world = World()
+    world.load(build("can", "box:", box.vertices, box.faces, _at(1.0, 0.0, 0.8)))
+    ids = SimpleNamespace(world=world, cache=MessageCache(), lock=threading.Lock(), last_states={},
+                          robots={"qarm": (robot, "state"), "qarm2": (robot, "state2")})
+    posters = {}
+    c = SimpleNamespace(ids=ids, params=SimpleNamespace(qarm="qarm"), inputs={"state": state(0.0), "state2": state(2.0)},
+                        module=SimpleNamespace(node=SimpleNamespace(get_clock=Clock)),
+                        write=lambda name, msg: posters.__setitem__(name, msg))
+    c.read = c.inputs.get
+
+    def call(codel, req):
+        c.req, c.rep = req, (Attach if isinstance(req, Attach.Request) else Detach).Response()
+        codel(c)
+        return next(o for o in posters["objects"].objects if o.id == "can")
+
+    assert call(objmod.attach, Attach.Request(id="can")).held_by == ["qarm"]       # empty: the first robot
+    held = call(objmod.attach, Attach.Request(id="can", robot="qarm2"))
+    assert held.held_by == ["qarm", "qarm2"] and len(held.poses_in_tools) == 2 and held.attached
+    with pytest.raises(GenomError) as e:
+        call(objmod.attach, Attach.Request(id="can", robot="qarm7"))
+    assert e.value.name == "genom::bad_input"
+    assert call(objmod.detach, Detach.Request(id="can", robot="qarm")).held_by == ["qarm2"]
+    c.inputs["state2"] = state(2.5)                  # robot 2 drives 0.5 m: the can goes with it
+    objmod.follow(c)
+    can = next(o for o in posters["objects"].objects if o.id == "can")
+    assert abs(can.pose.position.x - 1.5) < 1e-6
+    c.inputs["state"] = state(0.7)                   # robot 1 no longer holds it
+    objmod.follow(c)
+    assert abs(next(o for o in posters["objects"].objects if o.id == "can").pose.position.x - 1.5) < 1e-6
+    assert call(objmod.detach, Detach.Request(id="can")).held_by == []
