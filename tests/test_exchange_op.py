@@ -107,3 +107,24 @@ def test_the_other_robot_is_an_obstacle_of_each_robot_s_requests():
     assert all(k.startswith("qarm2:") for k in robots.others(a, ""))
     with pytest.raises(GenomError):
         robots.named(a, "qarm3")
+
+
+def test_plan_path_of_robot_1_may_not_drive_into_robot_2_and_robot_2_plans_from_its_own_state():
+    """gP's plan_path codel (gp_node.node) with both robots' states: the other robot is an obstacle."""
+    from imap_interfaces.srv import PlanPath
+    from gp_node import node as gp
+    from gp_node.path_planning import PathError
+
+    states = {"state": _state((0.0, 0.0, 0.0)), "state2": _state((2.0, 0.0, np.pi))}
+    into = JointState(name=["base_x", "base_y"], position=[1.8, 0.0])
+    a = Context(Objects(), states, PlanPath.Request(goal=into, seed=1, time_budget=5.0))
+    a.write, a.rep = (lambda *_: None), PlanPath.Response()
+    with pytest.raises(PathError) as e:   # a NamedError: the kit replies with it
+        gp.plan_path(a)
+    assert e.value.name == "gp::goal_in_collision" and "qarm2:" in e.value.detail
+    away = JointState(name=["base_x", "base_y"], position=[2.6, 0.0])
+    a.req = PlanPath.Request(goal=away, robot="qarm2", seed=1, time_budget=5.0)
+    gp.plan_path(a)
+    first = dict(zip(a.rep.path.joint_names, a.rep.path.points[0].positions))
+    last = dict(zip(a.rep.path.joint_names, a.rep.path.points[-1].positions))
+    assert abs(first["base_x"] - 2.0) < 1e-6 and abs(last["base_x"] - 2.6) < 1e-6   # from qarm2's state
