@@ -12,10 +12,8 @@ pose, released and left; the task then ends with its first failure and says wher
 """
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass, field
 
-import numpy as np
 from geometry_msgs.msg import Pose
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
@@ -23,9 +21,11 @@ from trajectory_msgs.msg import JointTrajectory
 from imap_interfaces.msg import Grasp, ManipulationStep, Objects
 from imap_interfaces.srv import (Attach, CheckCompatibility, Close, Detach, Open, PlanGraspSet, PlanPath,
                                  Regrasp, StablePlacements, Stop, TrackPath)
-from genom.convert import pose_matrix, pose_msg as matrix_pose, quaternion
+from genom.convert import quaternion
 from imap_core.poses import quaternion_angle
 
+from .put_back import (_check_spot, _nearest_support, _next_spot, _put_back_placements, _spots, _start_pose,
+                       _yaw)
 from .stages import Row
 
 APPROACH = 0.08        # m: pre-grasp distance along the tool's Z
@@ -77,11 +77,6 @@ class Task:
 
 
 # requests and what the replies give ------------------------------------------------------------------
-def _yaw(pose) -> float:
-    q = pose.orientation
-    return float(np.arctan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))) if q.w or q.z else 0.0
-
-
 def _turn(p, q) -> float:
     """The rotation angle between two poses' orientations."""
     return quaternion_angle(quaternion(p), quaternion(q))
@@ -118,53 +113,6 @@ def _home(t):
 
 def _track(t):
     return TrackPath.Request(path=t.path, joint_space=True)
-
-
-# put back (issue 12): the nearest support not tried, then the start pose ----------------------------
-def _nearest_support(t):
-    p = t.obj().pose.position
-    left = [o for o in t.world.objects if o.support and o.id not in t.tried]
-    if not left:
-        return False, f"no support left to put {t.object_id} on (tried {', '.join(t.tried) or 'none'})"
-    best = min(left, key=lambda o: np.hypot(o.pose.position.x - p.x, o.pose.position.y - p.y))
-    t.tried.append(best.id)
-    return True, f"{best.id}, the nearest support not tried"
-
-
-def _spots(t, reply):
-    t.spots, t.j, t.put_on = [p.pose for p in reply.placements], 0, t.tried[-1]
-
-
-def _start_pose(t):
-    if "its start pose" in t.tried:
-        return False, f"{t.object_id} could not be put down anywhere"
-    t.tried.append("its start pose")
-    t.spots, t.j, t.put_on = [t.start], 0, "its start pose"
-    return True, "the pose it was picked at"
-
-
-def _next_spot(t):
-    t.j += 1
-    return (True, f"placement {t.j + 1} of {len(t.spots)}") if t.j < len(t.spots) else \
-        (False, f"no placement on {t.put_on} is reachable")
-
-
-def _held_grasp(t) -> Grasp:
-    """The grasp as it is now: its frame moved with the object (ObjMod) since it was planned at `start`."""
-    g, at = copy.deepcopy(t.grasps[t.k]), t.picked or t.start
-    moved = pose_matrix(t.obj().pose) @ np.linalg.inv(pose_matrix(at))
-    g.grasp_frame = matrix_pose(moved @ pose_matrix(g.grasp_frame))
-    return g
-
-
-def _check_spot(t):
-    return CheckCompatibility.Request(object_id=t.object_id, grasp=_held_grasp(t), target=t.spots[t.j], seed=t.seed)
-
-
-def _put_back_placements(t):
-    p, o = t.obj().pose.position, t.obj()
-    return StablePlacements.Request(object_id=t.object_id, support_id=t.tried[-1], near=p, yaw=_yaw(o.pose),
-                                    max_placements=5)
 
 
 def _placing(t, reply):
