@@ -12,6 +12,7 @@ import yaml
 from helpers import Graph
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+pytestmark = pytest.mark.timeout(900)   # graphs of 4 to 9 processes and whole tasks on a loaded machine
 UP_WAIT = 300.0
 
 

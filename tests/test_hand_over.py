@@ -18,6 +18,7 @@ from rclpy.serialization import deserialize_message
 from helpers import Graph
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+pytestmark = pytest.mark.timeout(1200)   # graphs of 4 to 9 processes and whole tasks on a loaded machine
 UP_WAIT = 300.0
 
 
