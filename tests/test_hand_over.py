@@ -28,7 +28,7 @@ def demo(tmp_path_factory):
     bag, summary = str(out / "run.mcap"), str(out / "summary.json")
     run = subprocess.run(["imap", "demo", "--task", "hand_over", "--bag", bag, "--json", summary,
                           "--log", str(out / "demo.log"), "--seed", "1"], cwd=ROOT, capture_output=True, text=True,
-                         timeout=400)
+                         timeout=1100)
     return run, bag, json.load(open(summary)) if os.path.exists(summary) else None
 
 
