@@ -165,3 +165,24 @@ def test_the_table_is_closed_and_printed_by_imap_fsm():
     text = fsm.render("hand_over")
     assert "Fig. 2.6" in text and "/xarm2/track_path" in text and "/gp/exchange_configurations" in text
     assert {"xarm2", "fingm2", "qarm2"} <= set(watch.MODULES)
+
+
+def test_the_request_is_checked_before_anything_moves():
+    import pytest
+    from types import SimpleNamespace
+
+    from genom import GenomError
+    from imap_node.node import check_hand_over
+
+    def check(**fields):
+        check_hand_over(SimpleNamespace(req=HandOver.Request(**fields)))
+
+    check(object_id="can")                                       # qarm -> qarm2 by default
+    check(object_id="can", giver="qarm2", receiver="qarm", support_id="kitchen_table")
+    for bad in (dict(), dict(object_id="can", receiver="qarm"), dict(object_id="can", giver="qarm3"),
+                dict(object_id="can", receiver="human"), dict(object_id="can", target=_pose(1.0, 1.0, 1.0))):
+        if "target" in bad:
+            bad["target"].orientation.w = 2.0                    # not a unit quaternion
+        with pytest.raises(GenomError) as e:
+            check(**bad)
+        assert e.value.name == "genom::bad_input", bad
