@@ -16,3 +16,6 @@ geometry_msgs/Pose pose_in_tool      # when attached: the object frame in the to
 uint32 revision                      # ObjMod's count of this object's mesh changes (not of its pose)
 float64[] vertices                   # the mesh as flat arrays, object frame (x0 y0 z0 x1 ...): /objmod/meshes
 uint32[] triangles                   # and /objmod/objects carry them; /objmod/poses carries no mesh
+string[] held_by                     # the robot instances whose tool holds it (a two-hand hold: two), the one
+                                     # its pose follows first; pose_in_tool is in that one's tool frame
+geometry_msgs/Pose[] poses_in_tools  # the object frame in each holder's tool frame (held_by order)

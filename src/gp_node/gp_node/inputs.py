@@ -8,6 +8,8 @@ import numpy as np
 
 from genom import BadInput, GenomError, Pause, convert
 
+from . import robots
+
 WORLD_WAIT = 5.0   # s a request waits for ObjMod's poster to hold the objects it names (a graph just started)
 
 
@@ -40,9 +42,19 @@ def target(a, objs, object_id, pose=None):
     return (*a.ids.world.model(o), o.pose)
 
 
+def state(a):
+    """The /<robot>/state of the request's robot (robots.py)."""
+    return robots.state(a, getattr(a.req, "robot", ""))
+
+
+def world(a, extra=()):
+    """ObjMod's world, the request's extra obstacles and every other robot where it is (robots.py)."""
+    return {**a.ids.world.update(a.read("objects"), extra), **robots.others(a, getattr(a.req, "robot", ""))}
+
+
 def current(a, robot, msg=None):
-    """The robot's configuration: `msg`'s joints over the current state (/qarm/state)."""
-    state = a.read("state")
+    """The robot's configuration: `msg`'s joints over the current state (/<robot>/state)."""
+    state = robots.state(a, getattr(a.req, "robot", ""))
     q = robot.neutral()
     if state is not None:
         try:
@@ -59,7 +71,7 @@ def current(a, robot, msg=None):
 
 def base(a, robot):
     """The base pose of the current state, None if there is none (or it is another robot's)."""
-    state = a.read("state")
+    state = robots.state(a, getattr(a.req, "robot", ""))
     try:
         return None if state is None else convert.configuration(robot, state)[robot.base_idx]
     except ValueError:

@@ -51,7 +51,8 @@ def _scene_models(path: str, limits: L.Limits):
 
 def init(m):
     ids = SimpleNamespace(world=World(), cache=MessageCache(), lock=threading.Lock(),
-                          robot=load(m.params.end_effector), last_state=None,
+                          robots={m.params.qarm: (load(m.params.end_effector), "state"),
+                                  m.params.qarm2: (load(m.params.end_effector2), "state2")}, last_states={},
                           limits=L.Limits(int(m.params.max_faces), int(m.params.max_file_bytes)),
                           mesh_keys=None, objects_stale=False)
     if m.params.scene:
@@ -80,8 +81,8 @@ def publish(c, moving: bool = False) -> None:
         ids.mesh_keys, ids.objects_stale = keys, moving and not _readers(c, "objects")
         if not ids.objects_stale:
             forms.append(WHOLE)
-        msgs = {form: Objects(objects=[ids.cache.model_msg(x, in_tool, form) for x, in_tool in models])
-                for form in forms}
+        msgs = {form: Objects(objects=[ids.cache.model_msg(x, in_tool, form, ids.world.holders.get(x.id))
+                                       for x, in_tool in models]) for form in forms}
     stamp = c.module.node.get_clock().now().to_msg()
     for form, poster in ((FLAT, "meshes"), (LIGHT, "poses"), (WHOLE, "objects")):
         if form in msgs:
@@ -93,26 +94,37 @@ def _readers(c, poster: str) -> int:
     return c.module.node.count_subscribers(f"{c.module.node.get_fully_qualified_name()}/{poster}")
 
 
-def _tool_pose(ids, state: JointState) -> np.ndarray:
+def _tool_pose(robot, state: JointState) -> np.ndarray:
     """The tool frame in the world for a robot state (joints this robot lacks are ignored)."""
-    robot = ids.robot
     keep = [i for i, n in enumerate(state.name) if n in robot.index and i < len(state.position)]
     msg = JointState(name=[state.name[i] for i in keep], position=[state.position[i] for i in keep])
     return robot.frame_pose(convert.configuration(robot, msg), "tool")
 
 
+def _robot(c, name: str):
+    """(instance, tool pose or None) of a request's robot ("": the first, parameter qarm)."""
+    name = name or c.params.qarm
+    if name not in c.ids.robots:
+        raise BadInput(f"unknown robot {name!r} (one of {sorted(c.ids.robots)})")
+    robot, poster = c.ids.robots[name]
+    state = c.read(poster)
+    return name, None if state is None else _tool_pose(robot, state)
+
+
 def follow(c) -> None:
-    """Permanent codel: attached objects follow the tool on each new robot state (and a stale
-    /objmod/objects is written once it has a reader)."""
-    ids = c.ids
+    """Permanent codel: attached objects follow their leading robot's tool on each new state of it
+    (and a stale /objmod/objects is written once it has a reader)."""
+    ids, moved = c.ids, []
     if ids.objects_stale and _readers(c, "objects"):
         publish(c)
-    state = c.read("state")
-    if state is None or state is ids.last_state:
-        return
-    ids.last_state = state
-    with ids.lock:
-        moved = bool(ids.world.attached) and ids.world.follow(_tool_pose(ids, state))
+    for name, (robot, poster) in ids.robots.items():
+        state = c.read(poster)
+        if state is None or state is ids.last_states.get(name):
+            continue
+        ids.last_states[name] = state
+        with ids.lock:
+            if any(ids.world.leader(k) == name for k in ids.world.attached):
+                moved += ids.world.follow(_tool_pose(robot, state), name)
     if moved:
         publish(c, moving=True)
 
@@ -203,18 +215,22 @@ def set_object_pose(c):
 
 
 def attach(c):
-    state = c.read("state")
+    robot, tool = _robot(c, c.req.robot)
     with c.ids.lock:
-        offset = c.ids.world.attach(c.req.id, None if state is None else _tool_pose(c.ids, state))
+        offset = c.ids.world.attach(c.req.id, tool, robot)
     c.rep.object_in_tool = convert.pose_msg(offset)
+    publish(c)
 
 
 def detach(c):
-    state = c.read("state")
+    robot = _robot(c, c.req.robot)[0] if c.req.robot else ""
     with c.ids.lock:
-        if state is not None and c.req.id in c.ids.world.attached:
-            c.ids.world.follow(_tool_pose(c.ids, state))  # where the tool is now
-        pose = c.ids.world.detach(c.req.id, convert.pose_matrix(c.req.pose) if c.req.set_pose else None)
+        leader = c.ids.world.leader(c.req.id)
+        if leader:   # where its leader's tool is now
+            tool = _robot(c, leader)[1]
+            if tool is not None:
+                c.ids.world.follow(tool, leader)
+        pose = c.ids.world.detach(c.req.id, convert.pose_matrix(c.req.pose) if c.req.set_pose else None, robot)
     c.rep.pose = convert.pose_msg(pose)
     publish(c)
 
@@ -222,9 +238,10 @@ def detach(c):
 component = Component(
     name="objmod",
     parameters={"scene": "", "end_effector": "gripper3", "qarm": "qarm", "follow_period": 0.1,
+                "end_effector2": "gripper3", "qarm2": "qarm2",   # a second robot (hand-over)
                 "max_faces": L.Limits.max_faces, "max_file_bytes": L.Limits.max_file_bytes},
     init=init,
-    inputs=[Input("state", "/{qarm}/state", JointState)],
+    inputs=[Input("state", "/{qarm}/state", JointState), Input("state2", "/{qarm2}/state", JointState)],
     posters=[Poster("objects", Objects), Poster("meshes", Objects), Poster("poses", Objects)],
     tasks=[Task("follow", period=0.1, permanent=follow, period_parameter="follow_period")],
     services=[
