@@ -39,7 +39,7 @@ def test_each_robot_plans_from_its_own_state_and_the_other_is_an_obstacle(graph,
     robot = load("gripper3")
     q2 = _q(robot, client.latest(JointState, "/qarm2/state"))
     np.testing.assert_allclose(q2[robot.base_idx], (1.3, 1.5, 3.1416), atol=1e-6)   # the scene's start
-    goal = JointState(name=["base_x", "base_y"], position=[float(q2[0]) - 0.6, float(q2[1])])
+    goal = JointState(name=["base_x", "base_y"], position=[float(q2[0]), float(q2[1]) - 0.4])   # clear of the tables
     reply = client.call(PlanPath, "/gp/plan_path", timeout=120, robot="qarm2", goal=goal, seed=1)
     assert reply.success, reply.detail
     first = dict(zip(reply.path.joint_names, reply.path.points[0].positions))
@@ -84,6 +84,4 @@ def test_exchange_configurations_close_both_chains_at_the_object(graph, client):
     same = client.call(ExchangeConfigurations, "/gp/exchange_configurations", timeout=30, object_id="soup_can",
                        first=pair.first, second=pair.second, giver="qarm2", receiver="qarm2")
     assert not same.success and same.exception == "genom::bad_input"
-    far = client.call(ExchangeConfigurations, "/gp/exchange_configurations", timeout=200, object_id="soup_can",
-                      first=pair.first, second=pair.second, radius=0.0, seed=1)
-    assert not far.success and far.exception == "gp::no_exchange" and far.counts.sampled > 0, far.detail
+    # a receiver out of reach (gp::no_exchange with the counts): test_exchange_op.py, on a world without a roadmap

@@ -50,7 +50,7 @@ class Activity(SimpleNamespace):
 
     def __init__(self, ids, inputs, req, rep):
         super().__init__(req=req, rep=rep, ids=ids, read=inputs.get, write=lambda *a: None,
-                         local=SimpleNamespace())
+                         local=SimpleNamespace(), params=SimpleNamespace(qarm="qarm", qarm2="qarm2"))
 
 
 def test_gp_reads_the_light_poses_with_each_mesh_by_revision_and_builds_a_model_once():

@@ -106,10 +106,11 @@ def test_objmod_s_requests_name_the_robot_and_its_poster_says_who_holds_it():
     world = World()
     world.load(build("can", "box:", box.vertices, box.faces, _at(1.0, 0.0, 0.8)))
     ids = SimpleNamespace(world=world, cache=MessageCache(), lock=threading.Lock(), last_states={},
-                          robots={"qarm": (robot, "state"), "qarm2": (robot, "state2")})
+                          mesh_keys=None, objects_stale=False, robots={"qarm": (robot, "state"), "qarm2": (robot, "state2")})
     posters = {}
     c = SimpleNamespace(ids=ids, params=SimpleNamespace(qarm="qarm"), inputs={"state": state(0.0), "state2": state(2.0)},
-                        module=SimpleNamespace(node=SimpleNamespace(get_clock=Clock)),
+                        module=SimpleNamespace(node=SimpleNamespace(get_clock=Clock, count_subscribers=lambda topic: 1,
+                                                                 get_fully_qualified_name=lambda: "/objmod")),
                         write=lambda name, msg: posters.__setitem__(name, msg))
     c.read = c.inputs.get
 

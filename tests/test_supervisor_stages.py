@@ -260,3 +260,19 @@ def test_a_module_restarted_after_a_call_was_sent_is_lost_with_that_call():
     fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=40)])
     assert w.lost(fake, row, sent) == "qarm"  # counted from 0 again: respawned, the motion is lost
     assert w.lost(fake, row, time.monotonic()) == ""   # a call sent to the new process is fine
+
+
+def test_a_module_that_died_before_the_task_began_is_not_lost_once_its_new_process_answers():
+    """The state the task began with is a dead process's, still latched in the port: the task's calls
+    go to the new process, whose cycles count from 0 (gP killed, respawned, the next task)."""
+    from imap_interfaces.msg import GenomState, TaskInfo
+
+    fake = Fake(_ok, state="approach")
+    w, row = fake.local.watch, fake.local.rows["approach"]
+    fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=5000)])   # the dead one's
+    sent = time.monotonic()
+    assert w.lost(fake, row, sent) == ""
+    fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=40)])     # the new one
+    assert w.lost(fake, row, sent) == ""
+    fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=7)])      # and it restarts
+    assert w.lost(fake, row, sent) == "qarm"

@@ -3,8 +3,8 @@
 1. grasp frames on the inertial axes (Alg. 8) and their contact points (Alg. 9 or 10);
 2. the end effector can reach the contacts (opening, finger range);
 3. force closure (Li, vectorised over all candidates);
-4. in generation order: the hand is collision-free (at the grasp, and pre-shaped along its approach
-   line: approach_line), then (whole-robot mode) a base placement, the
+4. in generation order: the hand is collision-free (at the grasp, and, whole-robot, pre-shaped along
+   the approach line the robot will execute: approach_line), then (whole-robot mode) a base placement, the
    arm's IK and a collision-free robot; the first `collect` that pass are kept;
 5. quality: Ferrari-Canny L1 x facet penalty, and the robust quality (robust_quality: the
    expected L1 under contact, normal and friction perturbations) that ranks them best first.
@@ -26,7 +26,7 @@ from imap_robots.scene import Scene
 from . import approach_line, barrett, gripper3
 from .force_closure import li_force_closure, primitive_wrenches
 from .frames import grasp_frames, support_frame_batches
-from .hand_obstacles import COLLIDES, UNKNOWN
+from .hand_obstacles import COLLIDES, FREE, UNKNOWN
 from .l1_batch import l1_qualities
 from .obstacles import placed
 from .quality import facet_penalty, linf_quality
@@ -212,7 +212,8 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
         ta = time.perf_counter()
         keep = np.flatnonzero(palm_clear(robot, hand, obj, pose, c.frames, concave))
         states = hand.obstacle_states(pose @ c.frames[keep], c.fingers[keep])
-        lines = approach_line.line_states(hand, pose @ c.frames[keep], c.fingers[keep])   # the way in
+        lines = np.full(len(keep), FREE) if free_hand else \
+            approach_line.line_states(hand, pose @ c.frames[keep], c.fingers[keep])   # the way in (executed)
         sec["collision"] += time.perf_counter() - ta
         for k, state, line in zip(keep, states, lines):
             if time_budget and time.perf_counter() - t0 > time_budget:
@@ -221,8 +222,8 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
                 continue
             ta = time.perf_counter()
             frame = pose @ c.frames[k]
-            free = hand.free(frame, c.fingers[k], obstacles=state == UNKNOWN) and approach_line.line_free(
-                hand, frame, c.fingers[k], hand.obstacles if line == UNKNOWN else hand.obstacles[:1])
+            free = hand.free(frame, c.fingers[k], obstacles=state == UNKNOWN) and (free_hand or approach_line.line_free(
+                hand, frame, c.fingers[k], hand.obstacles if line == UNKNOWN else hand.obstacles[:1]))
             sec["collision"] += time.perf_counter() - ta
             if not free:
                 continue

@@ -17,13 +17,14 @@ INPUTS = (("qarm", "state"), ("qarm2", "state2"))   # (module parameter naming t
 
 
 def instances(a) -> dict[str, str]:
-    """{robot instance: the input reading its state}."""
-    return {getattr(a.params, p): inp for p, inp in INPUTS}
+    """{robot instance: the input reading its state} (a context without parameters: qarm alone)."""
+    params = getattr(a, "params", None)
+    return {getattr(params, p, p): inp for p, inp in (INPUTS if params is not None else INPUTS[:1])}
 
 
 def named(a, name: str) -> str:
     """The request's robot instance (empty: the first); genom::bad_input for an unknown one."""
-    name = name or a.params.qarm
+    name = name or next(iter(instances(a)))
     if name not in instances(a):
         raise BadInput(f"unknown robot {name!r} (one of {sorted(instances(a))})")
     return name

@@ -91,7 +91,7 @@ def check_hand_over(c):
 def start_hand_over(a):
     s, r = a.local, a.req
     giver, receiver = r.giver or ho.ROBOTS[0], r.receiver or ho.ROBOTS[1]
-    s.rows, s.call, s.since = stages.table(ho.rows(giver, receiver)), None, time.monotonic()
+    s.rows, s.call = stages.table(ho.rows(giver, receiver)), None
     s.watch = Watch({c.name: c.service.split("/")[1].strip("{}") for c in CLIENTS},
                     {m: getattr(a.params, m) for m in MODULES})
     s.state, s.task = "double_grasp", "hand_over"

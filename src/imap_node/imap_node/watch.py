@@ -52,6 +52,7 @@ class Watch:
         now = time.monotonic()
         self.seen = {m: (None, now) for m in MODULES}
         self.restarted = {}               # module -> when its genom_state showed a new process
+        self.initial = {}                 # module -> the genom_state the task began with
 
     @staticmethod
     def _cycles(msg) -> int:
@@ -62,9 +63,13 @@ class Watch:
         for m, (msg, _) in self.seen.items():
             latest = a.read(f"life_{m}")
             if latest is not None and latest is not msg:
-                if self._cycles(latest) < self._cycles(msg):   # its tasks counted from 0 again: a new
-                    self.restarted[m] = now                     # process (respawned), its requests lost
+                # its tasks counted from 0 again: a new process (respawned), its requests lost; not
+                # when the older state is the one the task began with (a process that died before the
+                # task, still latched in the port: the task's calls went to the new one)
+                if self._cycles(latest) < self._cycles(msg) and msg is not self.initial.get(m):
+                    self.restarted[m] = now
                 self.seen[m] = (latest, now)
+                self.initial.setdefault(m, latest if msg is None else None)
 
     def silent(self, name: str) -> float:
         m = next(k for k, v in self.names.items() if v == name)
