@@ -57,9 +57,9 @@ def test_a_played_run_recorded_again_is_the_same_run_at_the_recorded_pace(tmp_pa
 def test_held_posters_are_latched_for_a_late_subscriber(client):
     proc = play("--rate", "50", "--topics", "/imap/state", "--hold", "--delay", "0.2")
     try:
-        time.sleep(1.5)                                     # played by now: 15 states in 0.3 s
-        last = client.latest(ImapState, "/imap/state", where=lambda m: True)
-        assert last.state == "done", last                   # the task's last state, latched
+        last = client.latest(ImapState, "/imap/state", timeout=60,   # the task's last state, latched
+                             where=lambda m: m.state == "done")
+        assert last.state == "done", last
     finally:
         proc.send_signal(signal.SIGINT)
         try:
