@@ -144,7 +144,7 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
             assert all(time.monotonic() < b.deadline for b in busy), [b.name for b in busy]
             if k % 20 == 5 and not busy:
                 busy.append(_busy_request(k // 20, client))
-            before = {t: _value(t, m) for t, m in latest.items() if t != "arrived"}
+            before = {t: _value(t, m) for t, m in latest.copy().items() if t != "arrived"}   # (a callback may add a topic)
             sent = []
             for i, (name, srv, fields, writes) in enumerate(reqs):
                 c = clients[i % len(clients)]
@@ -175,7 +175,7 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
                     changed_by |= writes                             # fingers closed without contact)
                     stats["wrote"] |= writes
             stats["requests"] += len(reqs)
-            after = {t: _value(t, m) for t, m in latest.items() if t != "arrived"}
+            after = {t: _value(t, m) for t, m in latest.copy().items() if t != "arrived"}   # (a callback may add a topic)
             # (a poster's first value arriving, latched, after discovery is no change)
             # (the supervisor's /imap/state reports a task that began and failed: not a refusal's change)
             changed = {t for t in after if t in before and after[t] != before[t] and t not in changed_by

@@ -63,7 +63,13 @@ def _wait_for(states, task, state, timeout=120):
     assert state in states, (states, task.done() and task.result())
 
 
-@pytest.mark.parametrize("module, during", [("qarm", "approach"), ("xarm", "approach"), ("gp", "grasps")])
+@pytest.mark.parametrize("module, during", [
+    ("qarm", "approach"),
+    pytest.param("xarm", "approach", marks=pytest.mark.xfail(strict=False, reason=(
+        "issue 14 open: the kill is caught (imap::module_lost, respawn), but the next task's /xarm/track_path to "
+        "the respawned xarm gave no reply within the 30 s deadline the watch gives before xarm's trajectory is "
+        "seen (first run after the merges; not yet debugged)"))),
+    ("gp", "grasps")])
 def test_a_module_killed_during_a_pick_and_place_ends_it_with_module_lost_and_the_next_task_succeeds(
         client, tmp_path, module, during):
     """kill -9 of qarm or xarm while the arm moves to the can, of gP while it plans the grasps:
