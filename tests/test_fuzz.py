@@ -23,7 +23,7 @@ EXAMPLES = int(os.environ.get("IMAP_FUZZ_EXAMPLES", 300))   # batches of 4 to 12
 DEADLINE = {"objmod": 15.0, "qarm": 60.0, "xarm": 60.0, "fingm": 60.0, "gp": 180.0, "imap": 240.0,
             "/objmod/load_scene": 120.0}   # reloading the kitchen reads its YCB meshes (a loaded machine)
 UP_WAIT = 300.0
-POSTER_LAG = 10.0   # s a busy request's posters may still arrive after its reply (another writer than the
+POSTER_LAG = 10.0   # s a request's posters may still arrive after its reply (another writer than the
                     # reply's: DDS orders no two writers; a pick-and-place's last /fingm/state on 2 loaded cores)
 REFUSALS = {"genom::bad_input", "genom::busy"}   # refused before any work: nothing may change
 pytestmark = pytest.mark.timeout(1500)
@@ -125,7 +125,7 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
                or time.monotonic() - latest["arrived"] < 3.0):
             assert time.monotonic() < deadline, sorted(latest)
             time.sleep(0.01)
-        stats = {"requests": 0, "examples": 0, "refused": {}, "succeeded": {}, "slowest": {}, "wrote": set()}
+        stats = {"requests": 0, "examples": 0, "refused": {}, "succeeded": {}, "slowest": {}, "wrote": {}}
         busy: list[Busy] = []
 
         @settings(max_examples=EXAMPLES, deadline=None, database=None, derandomize=True,
@@ -155,8 +155,9 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
                 sent.append((name, fields, writes, time.monotonic(), fut, arrived))
             # posters a success may change (a success of the batch before too: a poster may arrive
             # after the reply)
-            changed_by = set().union(stats["wrote"], *(b.writes for b in busy))
-            stats["wrote"] = set()
+            now = time.monotonic()   # what a request that ran may still write: its posters can lag its reply
+            changed_by = set().union({t for t, at in stats["wrote"].items() if now - at < POSTER_LAG},
+                                     *(b.writes for b in busy))
             for name, fields, writes, t0, fut, arrived in sent:
                 module = name.split("/")[1]
                 limit = DEADLINE.get(name, DEADLINE[module])
@@ -173,7 +174,7 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
                 tally[name] = tally.get(name, 0) + 1
                 if rep.success or rep.exception not in REFUSALS:   # it ran (a failure may have acted first:
                     changed_by |= writes                             # fingers closed without contact)
-                    stats["wrote"] |= writes
+                    stats["wrote"].update(dict.fromkeys(writes, time.monotonic()))
             stats["requests"] += len(reqs)
             after = {t: _value(t, m) for t, m in latest.copy().items() if t != "arrived"}   # (a callback may add a topic)
             # (a poster's first value arriving, latched, after discovery is no change)
