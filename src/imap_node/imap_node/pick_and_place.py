@@ -21,6 +21,7 @@ from trajectory_msgs.msg import JointTrajectory
 from imap_interfaces.msg import Grasp, ManipulationStep, Objects
 from imap_interfaces.srv import (Attach, CheckCompatibility, Close, Detach, Open, PlanGraspSet, PlanPath,
                                  Regrasp, StablePlacements, Stop, TrackPath)
+from genom import GenomError
 from genom.convert import quaternion
 from imap_core.poses import quaternion_angle
 
@@ -66,7 +67,12 @@ class Task:
     put_on: str = ""                   # put back: where it goes
 
     def obj(self):
-        return next(o for o in self.world.objects if o.id == self.object_id)
+        """The task's object in ObjMod's world (imap::world_model once it is gone: a scene loaded meanwhile)."""
+        found = next((o for o in self.world.objects if o.id == self.object_id), None)
+        if found is None:
+            raise GenomError("imap::world_model", f"{self.object_id} is no longer in ObjMod's world "
+                             f"({', '.join(o.id for o in self.world.objects)})")
+        return found
 
     def whereabouts(self) -> str:
         """Where the object is now (ObjMod), after a failure."""
