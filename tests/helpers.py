@@ -26,15 +26,18 @@ def scene_graph(scene: str, *extra: str, timeout: float = 90.0) -> "Graph":
 class Graph:
     """`imap up GRAPH` in its own process group; ready when it prints 'ready'."""
 
-    def __init__(self, graph_file: str, *extra: str, timeout: float = 60.0):
-        self.cmd = ["imap", "up", graph_file, *extra]
-        self.timeout = timeout
+    def __init__(self, graph_file: str, *extra: str, timeout: float = 60.0, prefix=(), env=None,
+                 grace: float = 10.0):
+        """`prefix`: a command to run `imap up` under (e.g. `ip netns exec NS`); `env`: its environment
+        (None: this one's); `grace`: seconds between SIGINT and SIGKILL at the end."""
+        self.cmd = [*prefix, "imap", "up", graph_file, *extra]
+        self.timeout, self.env, self.grace = timeout, env, grace
         self.proc: subprocess.Popen | None = None
         self.lines: list[str] = []
 
     def __enter__(self):
         self.proc = subprocess.Popen(self.cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                     text=True, start_new_session=True)
+                                     text=True, start_new_session=True, env=self.env)
         ready = threading.Event()
 
         def read():
@@ -50,7 +53,8 @@ class Graph:
                 raise RuntimeError("graph did not come up:\n" + "".join(self.lines))
         return self
 
-    def stop(self, grace: float = 10.0) -> int:
+    def stop(self, grace: float | None = None) -> int:
+        grace = self.grace if grace is None else grace
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)
             try:

@@ -37,7 +37,7 @@ def test_each_robot_plans_from_its_own_state_and_the_other_is_an_obstacle(graph,
     from imap_robots import load
 
     robot = load("gripper3")
-    q2 = _q(robot, client.latest(JointState, "/qarm2/state"))
+    q2 = _q(robot, client.latest(JointState, "/qarm2/state", timeout=60))
     np.testing.assert_allclose(q2[robot.base_idx], (1.3, 1.5, 3.1416), atol=1e-6)   # the scene's start
     goal = JointState(name=["base_x", "base_y"], position=[float(q2[0]), float(q2[1]) - 0.4])   # clear of the tables
     reply = client.call(PlanPath, "/gp/plan_path", timeout=120, robot="qarm2", goal=goal, seed=1)
@@ -69,7 +69,7 @@ def test_exchange_configurations_close_both_chains_at_the_object(graph, client):
     costs = [c.cost for c in reply.configurations]
     assert costs == sorted(costs)
     from imap_interfaces.msg import Objects
-    can = next(o for o in client.latest(Objects, "/objmod/objects").objects if o.id == "soup_can")
+    can = next(o for o in client.latest(Objects, "/objmod/objects", timeout=60).objects if o.id == "soup_can")
     at_rest = convert.pose_matrix(can.pose)
     for c in reply.configurations:
         obj = convert.pose_matrix(c.object_pose)

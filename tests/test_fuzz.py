@@ -23,8 +23,8 @@ EXAMPLES = int(os.environ.get("IMAP_FUZZ_EXAMPLES", 300))   # batches of 4 to 12
 DEADLINE = {"objmod": 15.0, "qarm": 60.0, "xarm": 60.0, "fingm": 60.0, "gp": 180.0, "imap": 240.0,
             "/objmod/load_scene": 120.0}   # reloading the kitchen reads its YCB meshes (a loaded machine)
 UP_WAIT = 300.0
-POSTER_LAG = 10.0   # s a request's posters may still arrive after its reply (another writer than the
-                    # reply's: DDS orders no two writers; a pick-and-place's last /fingm/state on 2 loaded cores)
+POSTER_LAG = 10.0   # s a request's posters (a busy one's too) may still arrive after its reply (another writer
+                    # than the reply's: DDS orders no two writers; a pick-and-place's last /fingm/state, 2 loaded cores)
 REFUSALS = {"genom::bad_input", "genom::busy"}   # refused before any work: nothing may change
 pytestmark = pytest.mark.timeout(1500)
 
@@ -74,7 +74,6 @@ class Busy:
 
     def __init__(self, name, fut, writes, deadline):
         self.name, self.fut, self.writes, self.deadline = name, fut, writes, time.monotonic() + deadline
-        self.ended = None   # when its reply was seen
 
 
 def _busy_request(k: int, node: ClientNode):
@@ -142,14 +141,12 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
             for b in [b for b in busy if b.fut.done()]:   # a busy request ended: it may not have failed inside
                 rep = b.fut.result()
                 assert rep.exception != "genom::internal_error", (b.name, rep.detail)
-                if b.ended is None:
-                    b.ended = time.monotonic()
-                elif time.monotonic() - b.ended > POSTER_LAG:   # its posters may arrive after its reply
-                    busy.remove(b)
+                stats["wrote"].update(dict.fromkeys(b.writes, time.monotonic()))   # its posters may lag its reply
+                busy.remove(b)
             assert all(time.monotonic() < b.deadline for b in busy), [b.name for b in busy]
             if k % 20 == 5 and not busy:
                 busy.append(_busy_request(k // 20, client))
-            before = {t: _value(t, m) for t, m in latest.copy().items() if t != "arrived"}   # (a callback may add a topic)
+            before = {t: _value(t, m) for t, m in latest.copy().items() if t != "arrived"}   # (a callback may add one)
             sent = []
             for i, (name, srv, fields, writes) in enumerate(reqs):
                 c = clients[i % len(clients)]
@@ -181,7 +178,7 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
                     changed_by |= writes                             # fingers closed without contact)
                     stats["wrote"].update(dict.fromkeys(writes, time.monotonic()))
             stats["requests"] += len(reqs)
-            after = {t: _value(t, m) for t, m in latest.copy().items() if t != "arrived"}   # (a callback may add a topic)
+            after = {t: _value(t, m) for t, m in latest.copy().items() if t != "arrived"}   # (a callback may add one)
             # (a poster's first value arriving, latched, after discovery is no change)
             # (the supervisor's /imap/state reports a task that began and failed: not a refusal's change)
             changed = {t for t in after if t in before and after[t] != before[t] and t not in changed_by

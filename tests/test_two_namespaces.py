@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import os
 import shutil
-import signal
 import subprocess
 import sys
-import threading
-import time
 
 import pytest
 import yaml
+
+from helpers import Graph
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DOMAIN = int(os.environ.get("ROS_DOMAIN_ID", "34")) % 100 + 110   # its own domain (the namespaces are private anyway)
@@ -103,53 +102,22 @@ class Namespaces:
             subprocess.run(["ip", "netns", "del", ns], capture_output=True)
 
 
-class Side:
+class Side(Graph):
     """`imap up` of a graph inside a namespace, with that side's profile; its process group killed at the end."""
 
     def __init__(self, side: str, graph: str, profile: str):
-        self.side, self.graph, self.profile = side, graph, profile
-        self.lines: list[str] = []
+        self.side, self.profile = side, profile
+        super().__init__(graph, "--timeout", str(UP_WAIT), timeout=UP_WAIT, prefix=("ip", "netns", "exec", NS[side]),
+                         env=self.environment(), grace=15.0)
 
-    def env(self):
+    def environment(self):
         env = dict(os.environ, ROS_DOMAIN_ID=str(DOMAIN), FASTRTPS_DEFAULT_PROFILES_FILE=self.profile,
                    FASTDDS_DEFAULT_PROFILES_FILE=self.profile, ROS_AUTOMATIC_DISCOVERY_RANGE="SYSTEM_DEFAULT")
         env.pop("ROS_STATIC_PEERS", None)
         return env
 
     def run(self, *cmd, **kw):
-        return subprocess.run(["ip", "netns", "exec", NS[self.side], *cmd], env=self.env(), **kw)
-
-    def __enter__(self):
-        self.proc = subprocess.Popen(["ip", "netns", "exec", NS[self.side], "imap", "up", self.graph, "--timeout",
-                                      str(UP_WAIT)], env=self.env(), stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True, start_new_session=True)
-        ready = threading.Event()
-
-        def read():
-            for line in self.proc.stdout:
-                self.lines.append(line)
-                if "ready" in line and "not ready" not in line:
-                    ready.set()
-        threading.Thread(target=read, daemon=True).start()
-        deadline = time.monotonic() + UP_WAIT
-        while not ready.wait(0.05):
-            if self.proc.poll() is not None or time.monotonic() > deadline:
-                self.__exit__()
-                raise RuntimeError(f"{self.side} graph did not come up:\n" + "".join(self.lines))
-        return self
-
-    def __exit__(self, *exc):
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(15)
-            except subprocess.TimeoutExpired:
-                pass
-        try:
-            os.killpg(self.proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-        self.proc.wait()
+        return subprocess.run(["ip", "netns", "exec", NS[self.side], *cmd], env=self.env, **kw)
 
 
 def _veth_bytes(side: str) -> int:

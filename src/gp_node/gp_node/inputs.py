@@ -54,11 +54,11 @@ def world(a, extra=()):
 
 def current(a, robot, msg=None):
     """The robot's configuration: `msg`'s joints over the current state (/<robot>/state)."""
-    state = robots.state(a, getattr(a.req, "robot", ""))
+    now = state(a)
     q = robot.neutral()
-    if state is not None:
+    if now is not None:
         try:
-            q = convert.configuration(robot, state)
+            q = convert.configuration(robot, now)
         except ValueError:
             pass  # a state of another end effector
     if msg is not None and msg.name:
@@ -71,8 +71,8 @@ def current(a, robot, msg=None):
 
 def base(a, robot):
     """The base pose of the current state, None if there is none (or it is another robot's)."""
-    state = robots.state(a, getattr(a.req, "robot", ""))
+    now = state(a)
     try:
-        return None if state is None else convert.configuration(robot, state)[robot.base_idx]
+        return None if now is None else convert.configuration(robot, now)[robot.base_idx]
     except ValueError:
         return None

@@ -145,21 +145,28 @@ def run(args) -> int:
     steps = [c.detail for c in rep.calls if c.state in ("regrasp_step", "regrasp_final") and c.flag]
     for i, step in enumerate(steps):
         print(("regrasp: " if i == 0 else "         ") + step)
-    planning = sum(c.seconds for c in rep.calls if c.name in PLANNING)
-    motion = sum(c.seconds for c in rep.calls if c.name not in PLANNING)
+    return report(args, rep, task, t0, PLANNING)
+
+
+def report(args, rep, task: float, t0: float, planning_ops, passed: bool = True, task_note: str = "",
+           pose_note: str = "", **fields) -> int:
+    """Print the task's outcome and write its summary: exit 0 only if it succeeded, `passed` (the
+    task's own condition) and the object ended within POS_TOL / ANGLE_TOL of the target."""
     from genom.convert import quaternion
     from imap_core.poses import quaternion_angle
 
+    planning = sum(c.seconds for c in rep.calls if c.name in planning_ops)
+    motion = sum(c.seconds for c in rep.calls if c.name not in planning_ops)
     d = _distance(rep.final_pose, rep.target_pose)
     ang = quaternion_angle(quaternion(rep.final_pose), quaternion(rep.target_pose))
-    ok = rep.success and d <= POS_TOL and ang <= ANGLE_TOL   # refused grasps or paths on the way are the machine's
+    ok = rep.success and passed and d <= POS_TOL and ang <= ANGLE_TOL   # refused steps on the way are the machine's
     wall = time.monotonic() - t0
     p = rep.final_pose.position
-    print(f"task: {'done' if rep.success else rep.exception + ': ' + rep.detail} in {task:.1f} s "
+    print(f"task: {'done' if rep.success else rep.exception + ': ' + rep.detail}{task_note} in {task:.1f} s "
           f"(planning {planning:.1f} s, execution {motion:.1f} s); whole demo {wall:.1f} s")
     print(f"object at ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}): {d * 1000:.1f} mm and {math.degrees(ang):.2f} deg "
-          f"from the target -> {'OK' if ok else 'FAILED'}; recorded {args.bag}")
-    write_summary(args, rep, ok=ok, distance=d, angle=ang, task_seconds=task, wall_seconds=wall,
+          f"from the target{pose_note} -> {'OK' if ok else 'FAILED'}; recorded {args.bag}")
+    write_summary(args, rep, ok=ok, **fields, distance=d, angle=ang, task_seconds=task, wall_seconds=wall,
                   planning_seconds=planning, execution_seconds=motion)
     return 0 if ok else 1
 

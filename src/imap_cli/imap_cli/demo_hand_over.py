@@ -6,11 +6,10 @@ hand-over (not the fallback), with both attaches and the giver's detach after th
 """
 from __future__ import annotations
 
-import math
 import os
 import time
 
-from .demo import ANGLE_TOL, PLANNING, POS_TOL, _distance, print_calls, run_task, write_summary
+from .demo import PLANNING, print_calls, report, run_task
 
 MODULES = ["qarm", "xarm", "fingm", "qarm2", "xarm2", "fingm2", "gp", "objmod", "imap"]
 PLANNING_OPS = PLANNING | {"IGP_op", "EC_op"}
@@ -25,8 +24,6 @@ def handed(calls) -> bool:
 
 
 def run(args) -> int:
-    from genom.convert import quaternion
-    from imap_core.poses import quaternion_angle
     from imap_interfaces.srv import HandOver
 
     root = os.environ.get("IMAP_ROOT", os.getcwd())
@@ -50,18 +47,7 @@ def run(args) -> int:
         return out
     rep, task = out
     print_calls(rep.calls, 16)
-    d = _distance(rep.final_pose, rep.target_pose)
-    ang = quaternion_angle(quaternion(rep.final_pose), quaternion(rep.target_pose))
     passed = handed(rep.calls)
-    ok = rep.success and not rep.fallback and passed and d <= POS_TOL and ang <= ANGLE_TOL
-    planning = sum(c.seconds for c in rep.calls if c.name in PLANNING_OPS)
-    motion = sum(c.seconds for c in rep.calls if c.name not in PLANNING_OPS)
-    wall = time.monotonic() - t0
-    p = rep.final_pose.position
-    print(f"task: {'done' if rep.success else rep.exception + ': ' + rep.detail}{' (fallback)' if rep.fallback else ''}"
-          f" in {task:.1f} s (planning {planning:.1f} s, execution {motion:.1f} s); whole demo {wall:.1f} s")
-    print(f"object at ({p.x:.3f}, {p.y:.3f}, {p.z:.3f}): {d * 1000:.1f} mm and {math.degrees(ang):.2f} deg "
-          f"from the target, handed over: {passed} -> {'OK' if ok else 'FAILED'}; recorded {args.bag}")
-    write_summary(args, rep, ok=ok, fallback=rep.fallback, handed=passed, distance=d, angle=ang, task_seconds=task,
-                  wall_seconds=wall, planning_seconds=planning, execution_seconds=motion)
-    return 0 if ok else 1
+    return report(args, rep, task, t0, PLANNING_OPS, passed=passed and not rep.fallback,
+                  task_note=" (fallback)" if rep.fallback else "", pose_note=f", handed over: {passed}",
+                  fallback=rep.fallback, handed=passed)

@@ -25,11 +25,11 @@ from sensor_msgs.msg import JointState
 
 from imap_interfaces.msg import Grasp
 from imap_interfaces.srv import (Attach, CheckCompatibility, Close, Detach, ExchangeConfigurations, Open,
-                                 PlanDoubleGrasp, PlanPath, StablePlacements, Stop, TrackPath)
+                                 PlanDoubleGrasp, StablePlacements, Stop)
 
-from .pick_and_place import (APPROACH, CHECK, GRASP_BUDGET, HALT, HAND, HOME_ARM, INTENSITY, PATH_BUDGET,
-                             PICK_AND_PLACE, RETREAT, TIMING, WORLD, Task, _arm_and_base, _fixed, _next_spot,
-                             _path, _planned, _turn, _yaw)
+from .pick_and_place import (APPROACH, CHECK, GRASP_BUDGET, HALT, HAND, INTENSITY, PATH_BUDGET, PICK_AND_PLACE,
+                             TIMING, WORLD, Task, _arm_and_base, _fixed, _home, _next_spot, _path, _plan,
+                             _planned, _track, _turn, _yaw)
 from .stages import Row
 
 HUMAN = "human"
@@ -67,19 +67,6 @@ class HandTask(Task):
 
 
 # requests and what the replies give ------------------------------------------------------------------
-def _plan(t, robot, time_budget=PATH_BUDGET, **fields):
-    return PlanPath.Request(end_effector=t.end_effector, seed=t.seed, time_budget=time_budget, robot=robot, **fields)
-
-
-def _home(t, robot):
-    return _plan(t, robot, goal=JointState(name=[f"j{i}" for i in range(1, 7)], position=list(HOME_ARM)),
-                 depart=RETREAT)
-
-
-def _track(t):
-    return TrackPath.Request(path=t.path, joint_space=True)
-
-
 def _grasps(t, reply):
     t.first, t.second = reply.first, reply.second
 
@@ -190,7 +177,7 @@ def hand_over(giver: str = "qarm", receiver: str = "qarm2") -> tuple[Row, ...]:
         Row("exchange", "EC_op", "/gp/exchange_configurations", "g_transit", "fallback", "EC_op", build=_exchange,
             take=_exchanges, deadline=_planned(EXCHANGE_BUDGET)),
         Row("g_transit", "PP_op", "/gp/plan_path", "g_approach", "!imap::no_path", "PP_op",
-            build=lambda t: _plan(t, t.giver, goal=t.pick, approach=APPROACH), take=_path,
+            build=lambda t: _plan(t, robot=t.giver, goal=t.pick, approach=APPROACH), take=_path,
             deadline=_planned(PATH_BUDGET)),
         Row("g_approach", "xarm", f"/xarm{g}/track_path", "g_close", "!imap::execution_failed", f"xarm{g}",
             build=_track, deadline=_fixed(TIMING)),
@@ -200,7 +187,7 @@ def hand_over(giver: str = "qarm", receiver: str = "qarm2") -> tuple[Row, ...]:
             build=lambda t: Attach.Request(id=t.object_id, robot=t.giver),
             take=lambda t, rep: setattr(t, "attached", True), deadline=_fixed(WORLD)),
         Row("g_transfer", "PP_op", "/gp/plan_path (to the exchange configuration)", "g_carry", "next_exchange",
-            "PP_op", build=lambda t: _plan(t, t.giver, goal=_arm_and_base(t.exchanges[t.e].giver),
+            "PP_op", build=lambda t: _plan(t, robot=t.giver, goal=_arm_and_base(t.exchanges[t.e].giver),
                                            holding=t.object_id),
             take=_path, deadline=_planned(PATH_BUDGET)),
         Row("next_exchange", "choose", "(next exchange configuration)", "g_transfer", "!imap::no_path",
@@ -208,7 +195,7 @@ def hand_over(giver: str = "qarm", receiver: str = "qarm2") -> tuple[Row, ...]:
         Row("g_carry", "xarm", f"/xarm{g}/track_path", "r_transit", "!imap::execution_failed", f"xarm{g}",
             build=_track, deadline=_fixed(TIMING)),
         Row("r_transit", "PP_op", "/gp/plan_path (the receiver to the exchange)", "r_approach", "!imap::no_path",
-            "PP_op", build=lambda t: _plan(t, t.receiver, goal=t.exchanges[t.e].receiver, approach=APPROACH),
+            "PP_op", build=lambda t: _plan(t, robot=t.receiver, goal=t.exchanges[t.e].receiver, approach=APPROACH),
             take=_path, deadline=_planned(PATH_BUDGET)),
         Row("r_approach", "xarm", f"/xarm{r}/track_path", "r_close", "!imap::execution_failed", f"xarm{r}",
             build=_track, deadline=_fixed(TIMING)),
@@ -230,7 +217,7 @@ def hand_over(giver: str = "qarm", receiver: str = "qarm2") -> tuple[Row, ...]:
             take=_receiver_placing, deadline=_fixed(CHECK)),
         Row("r_next_spot", "choose", "(next placement)", "r_compatibility", "!imap::no_placement", build=_next_spot),
         Row("r_transfer", "PP_op", "/gp/plan_path", "r_carry", "!imap::no_path", "PP_op",
-            build=lambda t: _plan(t, t.receiver, goal=_arm_and_base(t.placing), holding=t.object_id),
+            build=lambda t: _plan(t, robot=t.receiver, goal=_arm_and_base(t.placing), holding=t.object_id),
             take=_path, deadline=_planned(PATH_BUDGET)),
         Row("r_carry", "xarm", f"/xarm{r}/track_path", "r_open", "!imap::execution_failed", f"xarm{r}",
             build=_track, deadline=_fixed(TIMING)),

@@ -110,12 +110,14 @@ def _path(t, reply):
     t.path = reply.path
 
 
-def _plan(t, time_budget=PATH_BUDGET, **fields):
-    return PlanPath.Request(end_effector=t.end_effector, seed=t.seed, time_budget=time_budget, **fields)
+def _plan(t, time_budget=PATH_BUDGET, robot: str = "", **fields):
+    """PP_op's request for `robot` (an instance: "" is qarm)."""
+    return PlanPath.Request(end_effector=t.end_effector, seed=t.seed, time_budget=time_budget, robot=robot, **fields)
 
 
-def _home(t):
-    return _plan(t, goal=JointState(name=[f"j{i}" for i in range(1, 7)], position=list(HOME_ARM)), depart=RETREAT)
+def _home(t, robot: str = ""):
+    return _plan(t, robot=robot, goal=JointState(name=[f"j{i}" for i in range(1, 7)], position=list(HOME_ARM)),
+                 depart=RETREAT)
 
 
 def _track(t):

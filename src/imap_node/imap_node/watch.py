@@ -68,8 +68,9 @@ class Watch:
                 # task, still latched in the port: the task's calls went to the new one)
                 if self._cycles(latest) < self._cycles(msg) and msg is not self.initial.get(m):
                     self.restarted[m] = now
+                if msg is None:
+                    self.initial[m] = latest
                 self.seen[m] = (latest, now)
-                self.initial.setdefault(m, latest if msg is None else None)
 
     def silent(self, name: str) -> float:
         m = next(k for k, v in self.names.items() if v == name)
