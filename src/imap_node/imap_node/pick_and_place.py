@@ -30,6 +30,7 @@ from .put_back import (_check_spot, _nearest_support, _next_spot, _put_back_plac
 from .stages import Row
 
 APPROACH = 0.08        # m: pre-grasp distance along the tool's Z
+SLIDE_IN = 0.15        # m: a held object slid in along the tool's Z (out past a shelf's front, tool tilted)
 RETREAT = 0.08
 GRASP_SET = 10         # grasps asked of SG_op
 INTENSITY = 0.5        # fingm squeeze
@@ -138,7 +139,7 @@ def _transfer(t):
 
 def _transfer_along(t):
     """The transfer ending with a straight tool motion along its Z (into a shelf) instead of lowering it."""
-    return _plan(t, goal=_arm_and_base(t.placing), holding=t.object_id, approach=APPROACH)
+    return _plan(t, goal=_arm_and_base(t.placing), holding=t.object_id, approach=SLIDE_IN)
 
 
 # regrasp (RG_op, thesis 2.1.7) ------------------------------------------------------------------------
