@@ -110,9 +110,9 @@ def test_the_other_robot_is_an_obstacle_of_each_robot_s_requests():
 
 
 def test_plan_path_of_robot_1_may_not_drive_into_robot_2_and_robot_2_plans_from_its_own_state():
-    """gP's plan_path codel (gp_node.node) with both robots' states: the other robot is an obstacle."""
+    """gP's plan_path codel (gp_node.codels) with both robots' states: the other robot is an obstacle."""
     from imap_interfaces.srv import PlanPath
-    from gp_node import node as gp
+    from gp_node import codels as gp
     from gp_node.path_planning import PathError
 
     states = {"state": _state((0.0, 0.0, 0.0)), "state2": _state((2.0, 0.0, np.pi))}

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 import numpy as np
 import trimesh
 
-from gp_node import node as gp
+from gp_node import codels as gp
 from gp_node.world import WorldModel
 from imap_core.mesh_check import checked_mesh, defective_edges
 from imap_interfaces.msg import Objects
