@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from objmod_node import scene_file
+from objmod_node import resting, scene_file
 from objmod_node.errors import ObjmodError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -74,7 +74,7 @@ def test_shelf_levels_rotated_supports_and_free_poses(tmp_path):
           - {id: free, box: [0.05, 0.05, 0.1], xyz: [0.5, 0.5, 1.0], rpy: [0.0, 1.5707963267948966, 0.0]}
         """)
     scene = scene_file.load(path)
-    assert scene_file.support_heights(scene.part("shelf"), 0.0, 0.0) == pytest.approx([0.12, 0.61])
+    assert resting.support_heights(scene.part("shelf"), 0.0, 0.0) == pytest.approx([0.12, 0.61])
     assert world_vertices(scene.part("low"))[:, 2].min() == pytest.approx(0.12, abs=1e-6)
     assert world_vertices(scene.part("high"))[:, 2].min() == pytest.approx(0.61, abs=1e-6)
     turned = scene.part("turned")     # xy in the table's frame (turned 90 deg): 0.4 m along +y

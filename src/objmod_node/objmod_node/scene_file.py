@@ -37,6 +37,7 @@ import yaml
 from scipy.spatial.transform import Rotation
 
 from . import agents, limits as L
+from .resting import resting_pose
 from . import mesh_source
 from .errors import ObjmodError
 
@@ -160,36 +161,6 @@ def load(path: str, limits: L.Limits = L.Limits()) -> Scene:
 def to_obstacles(scene: Scene) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]:
     """The fixed parts as (id, vertices, faces, 4x4 pose): imap_robots.scene.Scene's obstacles."""
     return [(p.id, p.vertices, p.faces, p.pose) for p in scene.fixed]
-
-
-def support_heights(part: Part, x: float, y: float) -> list[float]:
-    """Heights of the part's upward faces above world (x, y), bottom first ([] if none)."""
-    mesh = trimesh.Trimesh(part.vertices, part.faces, process=False)
-    mesh.apply_transform(part.pose)
-    top = float(mesh.bounds[1, 2]) + 1.0
-    locs, _, tri = mesh.ray.intersects_location([[x, y, top]], [[0.0, 0.0, -1.0]], multiple_hits=True)
-    if len(tri) == 0:
-        return []
-    z = np.sort(locs[mesh.face_normals[tri, 2] > 0.5, 2])
-    return [float(h) for i, h in enumerate(z) if i == 0 or h - z[i - 1] > 1e-6]
-
-
-def resting_pose(part_vertices, support: Part, xy, yaw: float = 0.0, level: int = -1) -> np.ndarray:
-    """Pose of an object put on `support` at xy (support frame) turned by yaw: its lowest point on
-    the chosen upward surface. ValueError if there is no surface there."""
-    s = support.pose
-    x, y = (s @ [float(xy[0]), float(xy[1]), 0.0, 1.0])[:2]
-    heights = support_heights(support, x, y)
-    if not heights:
-        raise ValueError(f"({xy[0]:g}, {xy[1]:g}) is not over {support.id!r}")
-    if not -len(heights) <= level < len(heights):
-        raise ValueError(f"{support.id!r} has {len(heights)} surface(s) there, no level {level}")
-    rot = Rotation.from_euler("z", math.atan2(s[1, 0], s[0, 0]) + yaw).as_matrix()
-    lowest = float((np.asarray(part_vertices, float) @ rot.T)[:, 2].min())
-    pose = np.eye(4)
-    pose[:3, :3] = rot
-    pose[:3, 3] = (x, y, heights[level] - lowest)
-    return pose
 
 
 # parsing -----------------------------------------------------------------------------------------
