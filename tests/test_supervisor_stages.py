@@ -12,7 +12,7 @@ from geometry_msgs.msg import Pose
 from rclpy.task import Future
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from imap_interfaces.msg import GenomState, Grasp, ImapState, ManipulationStep, ObjectModel, Objects, Placement
+from imap_interfaces.msg import ActivityInfo, GenomState, Grasp, ImapState, ManipulationStep, ObjectModel, Objects, Placement
 from imap_interfaces.srv import PickAndPlace
 from imap_node import stages, watch
 from imap_node.node import CLIENTS, component
@@ -52,7 +52,7 @@ class Fake:
 
     def call(self, client, req):
         self.sent.append(client)
-        f = Future()
+        f = self.future = Future()
         reply = self.answer(self, client, req)
         if reply is not None:
             f.set_result(reply)
@@ -219,7 +219,8 @@ def test_a_module_without_sign_of_life_is_lost_and_the_robot_is_halted(monkeypat
     assert fake.states[-2:] == ["approach", "halt"] and fake.sent[-1] == "stop"
 
 
-def test_a_late_reply_ends_with_timeout_and_the_robot_is_halted():
+def test_a_late_reply_ends_with_timeout_and_the_robot_is_halted(monkeypatch):
+    monkeypatch.setattr(watch, "CANCEL_WAIT", 0.05)   # the late call never ends (its module never lists it)
     rows = stages.table(PICK_AND_PLACE)
     rows["grasps"] = dataclasses.replace(rows["grasps"], deadline=lambda t: 0.01)
     fake = Fake(lambda f, c, r: None if c == "SG_op" else _ok(f, c, r))
@@ -227,6 +228,42 @@ def test_a_late_reply_ends_with_timeout_and_the_robot_is_halted():
     name, detail = fake.run(periods=10**7)
     assert name == "imap::timeout" and "/gp/plan_grasp_set" in detail
     assert fake.states == ["grasps", "halt"]
+
+
+def test_a_call_given_up_on_is_aborted_once_its_module_lists_it_and_the_reply_waits_for_its_end():
+    """The motion request on its way when the supervisor gives up (late) is not listed by xarm yet: the
+    robot is halted at once, the request aborted when xarm lists it, and the task replies after it ended."""
+    rows = stages.table(PICK_AND_PLACE)
+    rows["approach"] = dataclasses.replace(rows["approach"], deadline=lambda t: 0.01)
+    aborted = []
+
+    def answer(fake, client, req):
+        if client == "xarm":
+            fake.motion = fake.future
+            return None                                   # xarm has not even begun it
+        if client == "abort_xarm":
+            aborted.append(req.id)
+        return _ok(fake, client, req)
+    fake = Fake(answer, state="approach")
+    fake.local.rows = rows
+    for _ in range(200):
+        assert stages.run(fake, fake.local, fake.local.watch) != stages.ETHER
+    assert fake.states == ["approach", "halt"] and fake.sent[-1] == "stop" and not aborted   # halted, waiting
+    now = time.time()
+    fake.inputs["life_xarm"] = GenomState(module="xarm", activities=[
+        ActivityInfo(id=3, request="track_path", started=_stamp(now - 60)),     # an older one: not ours
+        ActivityInfo(id=4, request="track_path", started=_stamp(now))])
+    for _ in range(5):
+        assert stages.run(fake, fake.local, fake.local.watch) != stages.ETHER
+    assert aborted == [4]                                 # once, and only the one sent by the task
+    fake.motion.set_result(_fail("xarm", "genom::interrupted"))
+    name, detail = fake.run()
+    assert name == "imap::timeout" and "/xarm/track_path" in detail
+
+
+def _stamp(t: float):
+    from builtin_interfaces.msg import Time
+    return Time(sec=int(t), nanosec=int((t % 1) * 1e9))
 
 
 @pytest.mark.parametrize("row", PICK_AND_PLACE, ids=lambda r: r.state)

@@ -145,7 +145,7 @@ def stop(a):
     if stages.is_terminal(s.state):
         return "step"
     if s.call is not None:
-        s.watch.cancel(a, s.call)
+        s.watch.abandon(a, s.call)
         s.call = None
     s.t.failure = s.t.failure or ("genom::interrupted", f"aborted in {s.state}")
     stages.goto(a, s, "halt_held" if s.t.held else "halt")   # ObjMod's replies: its poster may lag

@@ -47,6 +47,8 @@ def run(a, s, watch) -> str | Pause:
 
     `watch` (watch.Watch) says which module a row needs is lost and whether a pending call is late."""
     t = s.t
+    if not watch.settled(a) and getattr(s.rows.get(s.state), "operator", "") != "qarm":
+        return Pause("step")   # a call given up on has not ended: only the halt (qarm) goes first
     if is_terminal(s.state):
         return finish(a, s)
     row = s.rows[s.state]
@@ -73,7 +75,7 @@ def run(a, s, watch) -> str | Pause:
                            f"(restarted, or no sign of life for {watch.silent(lost):.1f} s)", seconds)
         late = watch.overdue(a, call)
         if late:
-            watch.cancel(a, call)
+            watch.abandon(a, call)
             return give_up(a, s, row, "imap::timeout", f"{row.request} gave no reply: {late}", seconds)
         return Pause("step")
     s.call = None

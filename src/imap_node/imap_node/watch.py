@@ -7,6 +7,11 @@ nothing (its executor lags behind a flood of /objmod/objects on a loaded machine
 take the deadline its row derives from the work; a motion (xarm) also its trajectory's duration on
 the robot's clock (/qarm/state stamps, which run `time_scale` times faster than the wall's), once xarm
 has published the trajectory it executes, and then a margin for the reply.
+
+A call the supervisor gives up on (late, or the task aborted) is abandoned, not forgotten: it is
+aborted as soon as its module lists it (a request still on its way is not listed yet), and the
+machine waits for its end (at most CANCEL_WAIT) before it halts the robot and replies, so that no
+motion it began outlives the task's reply.
 """
 from __future__ import annotations
 
@@ -18,6 +23,7 @@ from imap_interfaces.srv import AbortActivity
 
 LOST_AFTER = 6.0       # s without a module's genom_state
 MOTION_MARGIN = 15.0   # s (wall clock) for the reply once the robot's clock has run the trajectory's duration
+CANCEL_WAIT = 15.0     # s an abandoned call may take to be listed by its module, aborted and end
 MODULES = ("gp", "xarm", "fingm", "objmod", "qarm", "xarm2", "fingm2", "qarm2")   # robot 2: <module>2
 DRIVES = {"xarm": ("qarm",), "fingm": ("qarm",), "xarm2": ("qarm2",), "fingm2": ("qarm2",)}   # they move a qarm
 
@@ -32,6 +38,9 @@ class Call:
     trajectory: object    # xarm's trajectory poster when it was sent
     motion: tuple | None = None   # (robot time it started, its duration) once published
     over: float | None = None     # wall clock when the robot's clock passed the motion's end
+    sent_at: float = 0.0          # the system clock when it was sent (the modules' activity stamps)
+    abandoned: float | None = None   # monotonic: when the supervisor gave up on it
+    aborted: tuple = ()           # the remote activity ids aborted
 
 
 def stamp(msg) -> float:
@@ -53,6 +62,7 @@ class Watch:
         self.seen = {m: (None, now) for m in MODULES}
         self.restarted = {}               # module -> when its genom_state showed a new process
         self.initial = {}                 # module -> the genom_state the task began with
+        self.abandoned: list[Call] = []   # calls given up on, until they end
 
     @staticmethod
     def _cycles(msg) -> int:
@@ -93,15 +103,32 @@ class Watch:
     def sent(self, a, row, future, deadline: float) -> Call:
         k = self.clients[row.client][len("xarm"):] if self.clients[row.client].startswith("xarm") else ""
         return Call(row.client, row.request.split()[0].rsplit("/", 1)[-1], future, time.monotonic(), deadline,
-                    a.read(f"trajectory{k}"))
+                    a.read(f"trajectory{k}"), sent_at=time.time())
+
+    def abandon(self, a, call: Call) -> None:
+        """Give up on a call: abort its remote activity now or once its module lists it (`settled`)."""
+        call.abandoned = time.monotonic()
+        self.abandoned.append(call)
+        self.cancel(a, call)
+
+    def settled(self, a) -> bool:
+        """Every abandoned call has ended (or waited CANCEL_WAIT); the others are aborted once listed."""
+        now = time.monotonic()
+        self.abandoned = [c for c in self.abandoned if not c.future.done() and now - c.abandoned < CANCEL_WAIT]
+        for call in self.abandoned:
+            self.cancel(a, call)
+        return not self.abandoned
 
     def cancel(self, a, call: Call) -> None:
         """Abort the remote activity of a call the supervisor gives up on (its module's genom_state
-        names it), so that, e.g., xarm does not start a motion after the robot was halted."""
+        names it, begun after the call was sent), so that, e.g., xarm does not start a motion after the
+        robot was halted."""
         module = self.clients[call.client]
         state = a.read(f"life_{module}")
         for act in (state.activities if state else []):
-            if act.request == call.service:
+            begun = act.started.sec + 1e-9 * act.started.nanosec
+            if act.request == call.service and act.id not in call.aborted and begun > call.sent_at - 1.0:
+                call.aborted += (act.id,)
                 try:
                     a.call(f"abort_{module}", AbortActivity.Request(id=act.id))
                 except GenomError:
