@@ -246,7 +246,10 @@ def test_a_call_given_up_on_is_aborted_once_its_module_lists_it_and_the_reply_wa
         return _ok(fake, client, req)
     fake = Fake(answer, state="approach")
     fake.local.rows = rows
-    for _ in range(200):
+    end = time.monotonic() + 60
+    while "stop" not in fake.sent and time.monotonic() < end:   # the deadline passes, the robot is halted
+        assert stages.run(fake, fake.local, fake.local.watch) != stages.ETHER
+    for _ in range(100):
         assert stages.run(fake, fake.local, fake.local.watch) != stages.ETHER
     assert fake.states == ["approach", "halt"] and fake.sent[-1] == "stop" and not aborted   # halted, waiting
     now = time.time()
