@@ -44,7 +44,8 @@ def test_robot_1_hands_the_soup_can_to_robot_2_which_puts_it_on_the_kitchen_tabl
 def _bag(path):
     from imap_interfaces.srv import Attach, Detach
 
-    decoders, seen = DecoderFactory(), {"/qarm/state": [], "/qarm2/state": [], "/objmod/objects": [], "events": []}
+    decoders, seen = DecoderFactory(), {"/qarm/state": [], "/qarm2/state": [], "/objmod/objects": [], "events": [],
+                                         "holds": []}
     with open(path, "rb") as f:
         for schema, channel, message in make_reader(f).iter_messages():
             t = channel.topic
@@ -53,12 +54,12 @@ def _bag(path):
                 seen["events"].append((message.log_time, t.split("/")[2], ev))
             elif t in ("/qarm/state", "/qarm2/state", "/objmod/objects"):
                 seen[t].append(decoders.decoder_for("cdr", schema)(message.data))
+            if t in ("/objmod/poses", "/objmod/objects"):   # who holds the can, in log-time order
+                m = decoders.decoder_for("cdr", schema)(message.data)
+                seen["holds"] += [tuple(o.held_by) for o in m.objects if o.id == "soup_can"]
     return seen
 
 
-@pytest.mark.xfail(reason="issue 13 open: the bag's attach(qarm), attach(qarm2), detach(qarm) order holds, but no "
-                          "/objmod/objects of the run shows held_by (qarm, qarm2): the two-hand hold is not seen on "
-                          "the poster (first run after the merges, not yet debugged)", strict=False)
 def test_the_bag_shows_both_robots_moving_the_two_hand_hold_and_the_giver_letting_go_last(demo):
     _, bag, summary = demo
     seen = _bag(bag)
@@ -71,7 +72,10 @@ def test_the_bag_shows_both_robots_moving_the_two_hand_hold_and_the_giver_lettin
                if ev.response]
     assert calls[:3] == [("attach", "qarm"), ("attach", "qarm2"), ("detach", "qarm")], calls
     assert all(ok for _, ok in replies), replies
-    holds = [tuple(o.held_by) for m in seen["/objmod/objects"] for o in m.objects if o.id == "soup_can"]
+    # the two-hand hold on ObjMod's posters: the light /objmod/poses (a latched poster keeps only its
+    # latest value: the whole /objmod/objects of a kitchen, megabytes of meshes, may be replaced by the
+    # detach's before the recorder has it)
+    holds = seen["holds"]
     assert ("qarm", "qarm2") in holds and ("qarm2",) in holds
     assert holds.index(("qarm2",)) > holds.index(("qarm", "qarm2")) > holds.index(("qarm",))
     can = next(o for o in seen["/objmod/objects"][-1].objects if o.id == "soup_can")
@@ -79,9 +83,6 @@ def test_the_bag_shows_both_robots_moving_the_two_hand_hold_and_the_giver_lettin
     assert 0.72 < can.pose.position.z < 0.85   # resting on the kitchen table's top (0.72 m)
 
 
-@pytest.mark.xfail(reason="issue 13 open: the 15 mm cube is too small for gripper3 itself (SG_op: 0 of 42120 within "
-                          "the end effector's reach), so the fallback's pick-and-place has no grasp: the test needs an "
-                          "object one hand holds and two cannot", strict=False)
 def test_an_object_no_two_hands_can_hold_falls_back_to_pick_and_place_near_the_receiver(client):
     from geometry_msgs.msg import Pose
     from imap_interfaces.srv import HandOver, LoadObject
@@ -89,8 +90,9 @@ def test_an_object_no_two_hands_can_hold_falls_back_to_pick_and_place_near_the_r
     with Graph(os.path.join(ROOT, "graphs", "handover.yaml"), "--timeout", str(UP_WAIT), "-p", "qarm.time_scale:=4.0",
                "-p", "qarm2.time_scale:=4.0", timeout=UP_WAIT):
         pose = Pose()
-        pose.position.x, pose.position.y, pose.position.z, pose.orientation.w = 1.15, 0.2, 0.7275, 1.0
-        loaded = client.call(LoadObject, "/objmod/load_object", id="dice", source="box:0.015,0.015,0.015", pose=pose)
+        # a 5 cm cube: one gripper holds it, two cannot (their fingers cover 12 cm side by side)
+        pose.position.x, pose.position.y, pose.position.z, pose.orientation.w = 1.15, 0.2, 0.745, 1.0
+        loaded = client.call(LoadObject, "/objmod/load_object", id="dice", source="box:0.05,0.05,0.05", pose=pose)
         assert loaded.success, loaded.detail
         reply = client.call(HandOver, "/imap/hand_over", timeout=300, object_id="dice", giver="qarm",
                             receiver="qarm2", seed=1)
