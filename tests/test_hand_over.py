@@ -96,10 +96,15 @@ def test_an_object_no_two_hands_can_hold_falls_back_to_pick_and_place_near_the_r
         assert loaded.success, loaded.detail
         reply = client.call(HandOver, "/imap/hand_over", timeout=300, object_id="dice", giver="qarm",
                             receiver="qarm2", seed=1)
-        assert reply.success and reply.fallback, (reply.exception, reply.detail)
+        assert reply.success and reply.fallback, (reply.exception, reply.detail, "\n".join(
+            f"{c.state} {c.flag} {c.seconds:.2f} {c.exception} {c.detail}" for c in reply.calls))
+        # no two-hand hold: IGP_op finds no pair with the hands apart, or (the cube: two hands fit on it
+        # free-hand) neither grasp of its pair can pick it where it rests, under the other hand
         states = [c.state for c in reply.calls]
-        assert states[:3] == ["double_grasp", "fallback", "placements"]
-        assert not reply.calls[0].flag and "no_double_grasp" in reply.calls[0].exception
+        i = states.index("fallback")
+        assert states[0] == "double_grasp" and states[i + 1] == "placements", states
+        assert (not reply.calls[0].flag and "no_double_grasp" in reply.calls[0].exception) or \
+            states[1:i] == ["giver_grasp", "swap_grasps", "giver_grasp", "swap_grasps"], states
         assert "kitchen_table" in reply.calls[1].detail          # the support nearest robot 2
         p = reply.final_pose.position
         assert 1.55 < p.y < 2.45 and abs(p.x) < 0.45 and not reply.held_by

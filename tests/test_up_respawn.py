@@ -73,3 +73,20 @@ def test_a_killed_qarm_is_restarted_where_the_robot_was_and_the_graph_runs_on(cl
             os.kill(after[name], 0)                                   # still running
         assert graph.proc.poll() is None
         assert any("restarted /qarm" in line for line in graph.lines), "".join(graph.lines)
+
+
+def test_the_modules_of_a_killed_imap_up_exit_with_it():
+    """`imap up` killed with SIGKILL (as a test's timeout kills `imap demo`, which started it): its
+    modules get SIGTERM from the kernel (die_with_parent) and exit; none is left in the domain."""
+    with Graph(os.path.join(ROOT, "graphs", "gp.yaml"), "--timeout", "300", timeout=300.0) as graph:
+        gp = pids(graph)["gp"]
+        graph.proc.send_signal(signal.SIGKILL)      # only imap up itself: its group is not swept
+        graph.proc.wait()
+
+        def gone():
+            try:
+                with open(f"/proc/{gp}/stat") as f:
+                    return f.read().split(")")[-1].split()[0] == "Z"
+            except FileNotFoundError:
+                return True
+        wait_for(gone, timeout=60.0)

@@ -155,10 +155,10 @@ def reach(robot, scene, tool_world: np.ndarray, fingers: np.ndarray, base_poses:
 
 
 def reach_with_fingers(robot, scene, tool_world: np.ndarray, finger_q: np.ndarray, base_poses: np.ndarray,
-                       seed_arm=None, data=None, to_arm=None):
+                       seed_arm=None, data=None, to_arm=None, accept=None):
     """As `reach`, the fingers given as joint values. The PA10's analytic IK is solved for every
-    base placement at once; the solutions are then checked (joint limits, collision) in the order
-    of the placements."""
+    base placement at once; the solutions are then checked (joint limits, collision, and `accept`(q,
+    data) if given) in the order of the placements."""
     from imap_robots import pa10_ik
 
     seed_arm = robot.neutral()[robot.arm_idx] if seed_arm is None else seed_arm
@@ -169,6 +169,6 @@ def reach_with_fingers(robot, scene, tool_world: np.ndarray, finger_q: np.ndarra
     q[robot.finger_idx] = finger_q
     for k in np.flatnonzero(~np.isnan(arms).any(1)):
         q[robot.base_idx], q[robot.arm_idx] = base_poses[k], arms[k]
-        if robot.within_limits(q)[0] and scene.free(q, data):
+        if robot.within_limits(q)[0] and scene.free(q, data) and (accept is None or accept(q.copy(), data)):
             return q.copy()
     return None

@@ -43,13 +43,16 @@ def _pose(xyz_rpy):
 
 
 def _start(cmd, log):
-    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, text=True)
+    from .up import die_with_parent
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, text=True,
+                            preexec_fn=die_with_parent)
 
 
 def _recorder(bag, log, topics=RECORDED):
     """`imap record bag`, and an event set once it records the `topics` the run needs."""
+    from .up import die_with_parent
     proc = subprocess.Popen(["imap", "record", bag], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            start_new_session=True, text=True)
+                            start_new_session=True, text=True, preexec_fn=die_with_parent)
     ready, missing = threading.Event(), set(topics)
 
     def read():

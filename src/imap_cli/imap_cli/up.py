@@ -17,6 +17,7 @@ module that exits cleanly (its kill request) is not. The modules share a run dir
 """
 from __future__ import annotations
 
+import ctypes
 import importlib
 import os
 import shutil
@@ -99,6 +100,20 @@ def wait_ready(names, timeout: float, alive=lambda: True) -> list[str]:
         node.destroy_node()
 
 
+try:   # Linux: a child asks for SIGTERM when the process that started it dies (even by SIGKILL)
+    _prctl = ctypes.CDLL(None, use_errno=True).prctl
+except (AttributeError, OSError):
+    _prctl = None
+PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent() -> None:
+    """preexec_fn of the processes `imap up` and `imap demo` start: they get SIGTERM when their starter
+    dies, so a killed `imap demo` (a test's timeout) or `imap up` leaves no module behind."""
+    if _prctl is not None:
+        _prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
 def stop_processes(procs: dict[str, subprocess.Popen], grace: float = 5.0) -> None:
     for p in procs.values():
         if p.poll() is None:
@@ -123,7 +138,8 @@ class Supervisor:
 
     def start(self, name: str) -> None:
         spec = self.mods[name]
-        self.procs[name] = subprocess.Popen([executable(spec)] + ros_args(name, spec), env=self.env)
+        self.procs[name] = subprocess.Popen([executable(spec)] + ros_args(name, spec), env=self.env,
+                                            preexec_fn=die_with_parent)
 
     def check(self) -> None:
         """Schedule the restart of the modules that died; restart those whose delay is over."""
