@@ -63,7 +63,6 @@ class Module(Builtins, Requests):
             for key, value in component.parameters.items()})
         self._lock = threading.RLock()
         self.data_lock = threading.RLock()  # guards `ids` shared by control codels and tasks
-        self._calls = Calls()
         self._next_id = 1
         self._next_request = 1
         # the executor is one thread among the tasks': a codel computing in pure Python must not
@@ -87,6 +86,7 @@ class Module(Builtins, Requests):
         self._clients = {c.name: self.node.create_client(c.type, c.service.format(**fmt),
                                                          callback_group=group)
                          for c in component.clients}
+        self._calls = Calls(self._clients.values())
         if component.init:
             self.ids = component.init(Context(self)) or self.ids
 
