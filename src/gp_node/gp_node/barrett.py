@@ -81,7 +81,8 @@ def contacts(caster, frames: np.ndarray, robot, spread: float = 0.0) -> Contacts
     curves, thetas = fingertip_curves(robot, float(spread))
     n = len(frames)
     rot, org = frames[:, :3, :3], frames[:, :3, 3]
-    world = np.einsum("nij,fpkj->nfpki", rot, curves) + org[:, None, None, None, :]  # (n,3,P,S,3)
+    world = (curves.reshape(-1, 3) @ rot.transpose(0, 2, 1)).reshape(n, *curves.shape) \
+        + org[:, None, None, None, :]                                         # (n,3,P,S,3), a matmul: einsum is 100x slower
     start, chord = world[..., :-1, :], np.diff(world, axis=-2)
     length = np.linalg.norm(chord, axis=-1)
     hit, pts, faces, dist = caster.first(start.reshape(-1, 3), (chord / length[..., None]).reshape(-1, 3))
@@ -89,7 +90,7 @@ def contacts(caster, frames: np.ndarray, robot, spread: float = 0.0) -> Contacts
     hit = (hit & (dist <= length.reshape(-1)) & (dist >= 0)).reshape(shape)
     pts, faces = pts.reshape(*shape, 3), faces.reshape(shape)
     # a chord meeting a facet from behind started inside the object: the link was already in it
-    entering = np.einsum("...j,...j->...", caster.normals[np.maximum(faces, 0)], chord) < 0
+    entering = (caster.normals[np.maximum(faces, 0)] * chord).sum(-1) < 0
     mu = np.where(hit, dist.reshape(shape) / length, np.inf)
     when = np.where(hit, np.arange(shape[3]) + mu, np.inf)                    # chord index + mu
     first_point = np.where(entering, when, np.inf).min(3)                     # (n, 3, P)
