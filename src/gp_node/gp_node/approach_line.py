@@ -6,7 +6,9 @@ along the tool's Z and moves the tool in a straight line to the grasp. A grasp w
 the grasp may still sweep through the object on the way in (a finger through a mug's handle or
 wall): the filter places the pre-shaped hand at SAMPLES points of that line, from the grasp to the
 pre-grasp, against the obstacles first for every candidate at once (hand_obstacles' planes), then
-in coal against the object and the obstacles left undecided.
+in coal against the object and the obstacles left undecided. The hand must also let the object go
+where it took it: opened fully at the grasp and back along the line (the retreat), it is free of the
+object (release_free).
 """
 from __future__ import annotations
 
@@ -47,5 +49,22 @@ def line_states(hand, frames_world: np.ndarray, fingers: np.ndarray) -> np.ndarr
 def line_free(hand, frame_world: np.ndarray, fingers: np.ndarray, others) -> bool:
     """coal: the pre-shaped hand at no sample of the line touches one of `others` [(coal geometry,
     coal transform)] (the object, the obstacles the planes left undecided)."""
-    joints = preshaped(hand.robot, np.asarray(fingers, float)[None])[0]
+    return _line_clear(hand, frame_world, preshaped(hand.robot, np.asarray(fingers, float)[None])[0], others)
+
+
+def opened(robot, fingers: np.ndarray) -> np.ndarray:
+    """The finger joints fingm opens the hand to (every finger at its open limit, the Barrett spread kept)."""
+    if robot.end_effector == "gripper3":
+        return robot.open_fingers()
+    return robot.barrett_joints(float(np.asarray(fingers)[0]), np.zeros(3))
+
+
+def release_free(hand, frame_world: np.ndarray, fingers: np.ndarray, obj) -> bool:
+    """coal: the hand opened at the grasp (fingm's open, to let go) and along the line (PP_op's retreat
+    departs back along the tool's Z) does not touch the object `obj` [(coal geometry, coal transform)]:
+    a Barrett hand whose wide-open fingers would stand in a mug's wall could take it, not let it go."""
+    return _line_clear(hand, frame_world, opened(hand.robot, fingers), obj)
+
+
+def _line_clear(hand, frame_world, joints, others) -> bool:
     return not any(hand.hits(f, joints, others) for f in line_frames(np.asarray(frame_world)[None])[0])

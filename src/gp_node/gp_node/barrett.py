@@ -77,7 +77,58 @@ def standoff_frames(frames: np.ndarray, obj) -> np.ndarray:
     return np.concatenate(out)
 
 
+@lru_cache(maxsize=None)
+def open_diagonals(robot, spread: float) -> np.ndarray:
+    """(M, 2, 3): the two diagonals of each link's square section at the LINK_POINTS, the fingers
+    open (inner angle 0: where their closing starts), in the hand (tool) frame."""
+    q = robot.neutral()
+    q[robot.finger_idx] = robot.barrett_joints(spread, np.zeros(3))
+    data = robot.data()
+    inv = np.linalg.inv(robot.frame_pose(q, "tool", data))
+    half = P.BH_LINK_WIDTH / 2
+    out = []
+    for f in range(1, 4):
+        prox, dist = (inv @ robot.frame_pose(q, f"bh_f{f}_{link}", data) for link in ("proximal", "distal"))
+        tip = (inv @ robot.frame_pose(q, f"bh_f{f}_tip", data))[:3, 3]
+        for a, b in LINK_POINTS:
+            link = dist if b else prox                      # the link the point is on: its Z along it
+            centre = prox[:3, 3] + a * (dist[:3, 3] - prox[:3, 3]) + b * (tip - dist[:3, 3])
+            axis, across = link[:3, 0], link[:3, 1]         # the joint axis, the sweep direction
+            for side in (1.0, -1.0):
+                d = half * (axis + side * across)
+                out.append((centre - d, centre + d))
+    return np.array(out)
+
+
+def open_overlaps(caster, frames: np.ndarray, robot, spread: float) -> np.ndarray:
+    """(N,) the open fingers already cross the object's surface at these frames: a diagonal of a
+    link's section meets it (a surface through a square section separates a corner from its centre).
+    Such a hand can neither start closing there (Alg. 10 closes from open) nor open to let go."""
+    seg = open_diagonals(robot, float(spread))
+    ends = seg.reshape(-1, 3) @ frames[:, :3, :3].transpose(0, 2, 1) + frames[:, None, :3, 3]   # (N, 2M, 3)
+    a, b = ends[:, 0::2], ends[:, 1::2]
+    length = np.linalg.norm(b - a, axis=-1)
+    hit, _, _, dist = caster.first(a.reshape(-1, 3), ((b - a) / length[..., None]).reshape(-1, 3))
+    return (hit & (dist <= length.reshape(-1))).reshape(len(frames), -1).any(1)
+
+
 def contacts(caster, frames: np.ndarray, robot, spread: float = 0.0) -> Contacts:
+    """Alg. 10 at every frame whose open fingers are clear of the object (open_overlaps: the others
+    are not swept)."""
+    n = len(frames)
+    clear = ~open_overlaps(caster, frames, robot, spread) if n else np.zeros(0, bool)
+    if clear.all():
+        return _swept(caster, frames, robot, spread)
+    out = Contacts(frames.copy(), np.full((n, 3, 3), np.nan), np.zeros((n, 3, 3)), np.full((n, 3), -1),
+                   np.concatenate([np.full((n, 1), spread), np.zeros((n, 3))], 1), np.zeros(n, bool))
+    if clear.any():
+        c = _swept(caster, frames[clear], robot, spread)
+        for name in ("points", "normals", "faces", "fingers", "valid"):
+            getattr(out, name)[clear] = getattr(c, name)
+    return out
+
+
+def _swept(caster, frames: np.ndarray, robot, spread: float) -> Contacts:
     curves, thetas = fingertip_curves(robot, float(spread))
     n = len(frames)
     rot, org = frames[:, :3, :3], frames[:, :3, 3]

@@ -4,7 +4,7 @@
 2. the end effector can reach the contacts (opening, finger range);
 3. force closure (Li, vectorised over all candidates);
 4. in generation order: the hand is collision-free (at the grasp, and, whole-robot, pre-shaped along
-   the approach line the robot will execute: approach_line), then (whole-robot mode) a base placement, the
+   the approach line the robot will execute, and opened there to let go: approach_line), then (whole-robot mode) a base placement, the
    arm's IK and a collision-free robot; the first `collect` that pass are kept;
 5. quality: Ferrari-Canny L1 x facet penalty, and the robust quality (robust_quality: the
    expected L1 under contact, normal and friction perturbations) that ranks them best first.
@@ -135,12 +135,17 @@ TIP_CLEARANCE = gripper3.R_F + 0.001   # m: fingertip centres this far inside th
 def later_batches(robot, obj: ObjectModel, down, rng=None):
     """The later candidates (frames.support_frame_batches: approached from above, more tilts,
     spins and displacements), one batch per frame position. `down`: the world's downward vertical
-    in the object frame. The gripper only (the Barrett hand's spreads and standoffs cover it)."""
-    if robot.end_effector != "gripper3":
-        return
+    in the object frame. The Barrett hand's frames stand off as its first ones (barrett.standoff_frames),
+    each at both spreads: an upright mug, wider than the open hand, is taken by its wall or handle
+    only from frames away from its mass centre, which the first ones do not reach."""
+    clearance = TIP_CLEARANCE if robot.end_effector == "gripper3" else 0.0
     for frames in support_frame_batches(obj.inertia, obj.extents, obj.mesh.vertices, down,
-                                        tip_clearance=TIP_CLEARANCE, rng=rng):
-        yield gripper3.contacts(obj.caster, frames)
+                                        tip_clearance=clearance, rng=rng):
+        if robot.end_effector == "gripper3":
+            yield gripper3.contacts(obj.caster, frames)
+        else:
+            frames = barrett.standoff_frames(frames, obj)
+            yield concatenate([barrett.contacts(obj.caster, frames, robot, s) for s in BARRETT_SPREADS])
 
 
 def candidates(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, spins: int = 4):
@@ -222,8 +227,9 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
                 continue
             ta = time.perf_counter()
             frame = pose @ c.frames[k]
-            free = hand.free(frame, c.fingers[k], obstacles=state == UNKNOWN) and (free_hand or approach_line.line_free(
-                hand, frame, c.fingers[k], hand.obstacles if line == UNKNOWN else hand.obstacles[:1]))
+            free = hand.free(frame, c.fingers[k], obstacles=state == UNKNOWN) and (free_hand or (approach_line.line_free(
+                hand, frame, c.fingers[k], hand.obstacles if line == UNKNOWN else hand.obstacles[:1])
+                and approach_line.release_free(hand, frame, c.fingers[k], hand.obstacles[:1])))
             sec["collision"] += time.perf_counter() - ta
             if not free:
                 continue
