@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from imap_robots.fingertip_placement import opened
+
 from .hand_obstacles import COLLIDES, FREE, UNKNOWN
 from .motions import APPROACH, preshape
 from .reach import finger_joints
@@ -52,18 +54,14 @@ def line_free(hand, frame_world: np.ndarray, fingers: np.ndarray, others) -> boo
     return _line_clear(hand, frame_world, preshaped(hand.robot, np.asarray(fingers, float)[None])[0], others)
 
 
-def opened(robot, fingers: np.ndarray) -> np.ndarray:
-    """The finger joints fingm opens the hand to (every finger at its open limit, the Barrett spread kept)."""
-    if robot.end_effector == "gripper3":
-        return robot.open_fingers()
-    return robot.barrett_joints(float(np.asarray(fingers)[0]), np.zeros(3))
-
-
 def release_free(hand, frame_world: np.ndarray, fingers: np.ndarray, obj) -> bool:
     """coal: the hand opened at the grasp (fingm's open, to let go) and along the line (PP_op's retreat
     departs back along the tool's Z) does not touch the object `obj` [(coal geometry, coal transform)]:
     a Barrett hand whose wide-open fingers would stand in a mug's wall could take it, not let it go."""
-    return _line_clear(hand, frame_world, opened(hand.robot, fingers), obj)
+    robot = hand.robot
+    q = robot.neutral()
+    q[robot.finger_idx] = finger_joints(robot, np.asarray(fingers, float))
+    return _line_clear(hand, frame_world, opened(robot, q)[robot.finger_idx], obj)
 
 
 def _line_clear(hand, frame_world, joints, others) -> bool:

@@ -133,7 +133,7 @@ def _swept(caster, frames: np.ndarray, robot, spread: float) -> Contacts:
     n = len(frames)
     rot, org = frames[:, :3, :3], frames[:, :3, 3]
     world = (curves.reshape(-1, 3) @ rot.transpose(0, 2, 1)).reshape(n, *curves.shape) \
-        + org[:, None, None, None, :]                                         # (n,3,P,S,3), a matmul: einsum is 100x slower
+        + org[:, None, None, None, :]                     # (n,3,P,S,3); a matmul: the einsum was 100x slower
     start, chord = world[..., :-1, :], np.diff(world, axis=-2)
     length = np.linalg.norm(chord, axis=-1)
     hit, pts, faces, dist = caster.first(start.reshape(-1, 3), (chord / length[..., None]).reshape(-1, 3))

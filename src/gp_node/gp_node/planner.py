@@ -4,8 +4,9 @@
 2. the end effector can reach the contacts (opening, finger range);
 3. force closure (Li, vectorised over all candidates);
 4. in generation order: the hand is collision-free (at the grasp, and, whole-robot, pre-shaped along
-   the approach line the robot will execute, and opened there to let go: approach_line), then (whole-robot mode) a base placement, the
-   arm's IK and a collision-free robot; the first `collect` that pass are kept;
+   the approach line the robot will execute and opened there to let go: approach_line), then
+   (whole-robot mode) a base placement, the arm's IK and a collision-free robot; the first
+   `collect` that pass are kept;
 5. quality: Ferrari-Canny L1 x facet penalty, and the robust quality (robust_quality: the
    expected L1 under contact, normal and friction perturbations) that ranks them best first.
 The seed drives every random choice, free hand or whole robot: the frames' perturbations
@@ -227,8 +228,9 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
                 continue
             ta = time.perf_counter()
             frame = pose @ c.frames[k]
-            free = hand.free(frame, c.fingers[k], obstacles=state == UNKNOWN) and (free_hand or (approach_line.line_free(
-                hand, frame, c.fingers[k], hand.obstacles if line == UNKNOWN else hand.obstacles[:1])
+            way_in = hand.obstacles if line == UNKNOWN else hand.obstacles[:1]
+            free = hand.free(frame, c.fingers[k], obstacles=state == UNKNOWN) and (free_hand or (
+                approach_line.line_free(hand, frame, c.fingers[k], way_in)
                 and approach_line.release_free(hand, frame, c.fingers[k], hand.obstacles[:1])))
             sec["collision"] += time.perf_counter() - ta
             if not free:

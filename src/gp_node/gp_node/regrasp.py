@@ -110,8 +110,8 @@ def spread(grasps: list[Grasp], n: int) -> list[Grasp]:
 
 def _clear_way_in(robot, model, grasps: list[Grasp]) -> list[Grasp]:
     """The grasps (object frame) whose pre-shaped hand passes the object itself on the way in, and
-    whose opened hand lets it go (approach_line, coal): where the object rests does not change that, so it is decided once per set
-    (the free-hand planner that made the set does not check the line)."""
+    whose opened hand lets it go (approach_line, coal): where the object rests does not change that,
+    so it is decided once per set (the free-hand planner that made the set does not check the line)."""
     hand = HandChecker(robot, [(model.bvh, collision.transform(np.eye(4)))])
     return [g for g in grasps if approach_line.line_free(hand, g.frame, g.fingers, hand.obstacles)
             and approach_line.release_free(hand, g.frame, g.fingers, hand.obstacles)]
