@@ -5,8 +5,8 @@
 3. force closure (Li, vectorised over all candidates);
 4. in generation order: the hand is collision-free (at the grasp, and, whole-robot, pre-shaped along
    the approach line the robot will execute and opened there to let go: approach_line), then
-   (whole-robot mode) a base placement, the arm's IK and a collision-free robot; the first
-   `collect` that pass are kept;
+   (whole-robot mode) a base placement, the arm's IK and a collision-free robot from which the arm
+   can make the straight approach and lift; the first `collect` that pass are kept;
 5. quality: Ferrari-Canny L1 x facet penalty, and the robust quality (robust_quality: the
    expected L1 under contact, normal and friction perturbations) that ranks them best first.
 The seed drives every random choice, free hand or whole robot: the frames' perturbations
@@ -29,6 +29,7 @@ from .force_closure import li_force_closure, primitive_wrenches
 from .frames import grasp_frames, support_frame_batches
 from .hand_obstacles import COLLIDES, FREE, UNKNOWN
 from .l1_batch import l1_qualities
+from .motions import APPROACH, LIFT
 from .obstacles import placed
 from .quality import facet_penalty, linf_quality
 from .raycast import Caster
@@ -239,7 +240,8 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
             q = None
             if scene is not None:
                 tb = time.perf_counter()
-                q = reach(robot, scene, frame, c.fingers[k], bases, data=data, to_arm=to_arm)
+                q = reach(robot, scene, frame, c.fingers[k], bases, data=data, to_arm=to_arm,
+                          lines=(-APPROACH * frame[:3, 2], (0.0, 0.0, LIFT)))   # PP_op's approach and lift
                 sec["reach"] += time.perf_counter() - tb
                 if q is None:
                     continue

@@ -147,19 +147,23 @@ def arm_frames(robot, base_poses: np.ndarray) -> np.ndarray:
 
 
 def reach(robot, scene, tool_world: np.ndarray, fingers: np.ndarray, base_poses: np.ndarray,
-          seed_arm=None, data=None, to_arm=None):
+          seed_arm=None, data=None, to_arm=None, lines=()):
     """A collision-free whole-robot configuration holding the tool at `tool_world`, or None;
     `fingers` are the contact generator's finger values."""
     return reach_with_fingers(robot, scene, tool_world, finger_joints(robot, fingers), base_poses,
-                              seed_arm, data, to_arm)
+                              seed_arm, data, to_arm, lines)
 
 
 def reach_with_fingers(robot, scene, tool_world: np.ndarray, finger_q: np.ndarray, base_poses: np.ndarray,
-                       seed_arm=None, data=None, to_arm=None):
+                       seed_arm=None, data=None, to_arm=None, lines=()):
     """As `reach`, the fingers given as joint values. The PA10's analytic IK is solved for every
     base placement at once; the solutions are then checked (joint limits, collision) in the order
-    of the placements."""
+    of the placements. `lines`: tool offsets (world, (3,)) the arm must also move the tool by in a
+    straight line from there, the base still (motions.line_from: the pre-grasp approach, the lift):
+    a long hand reaching down to a table leaves the arm little room."""
     from imap_robots import pa10_ik
+
+    from .motions import line_from
 
     seed_arm = robot.neutral()[robot.arm_idx] if seed_arm is None else seed_arm
     to_arm = arm_frames(robot, base_poses) if to_arm is None else to_arm
@@ -169,6 +173,7 @@ def reach_with_fingers(robot, scene, tool_world: np.ndarray, finger_q: np.ndarra
     q[robot.finger_idx] = finger_q
     for k in np.flatnonzero(~np.isnan(arms).any(1)):
         q[robot.base_idx], q[robot.arm_idx] = base_poses[k], arms[k]
-        if robot.within_limits(q)[0] and scene.free(q, data):
+        if robot.within_limits(q)[0] and scene.free(q, data) and all(line_from(robot, q, d) is not None
+                                                                      for d in lines):
             return q.copy()
     return None
