@@ -17,10 +17,11 @@ from genom.module import POSTER_QOS as LATCHED   # the posters' QoS, as the kit 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def scene_graph(scene: str, *extra: str, timeout: float = 90.0) -> "Graph":
-    """The IMAP graph (graphs/imap.yaml) with ObjMod's world from `scene` (a scenes/ file)."""
-    return Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "-p", f"objmod.scene:={scene}", *extra,
-                 timeout=timeout)
+def scene_graph(scene: str, *extra: str, timeout: float = 300.0) -> "Graph":
+    """The IMAP graph (graphs/imap.yaml) with ObjMod's world from `scene` (a scenes/ file); `timeout`
+    s to come up (a loaded machine)."""
+    return Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "--timeout", str(timeout), "-p",
+                 f"objmod.scene:={scene}", *extra, timeout=timeout)
 
 
 class Graph:

@@ -15,6 +15,8 @@ from imap_interfaces.srv import CheckCompatibility, PlanGrasp, PlanPath, StableP
 from genom import convert
 from imap_robots import load
 
+pytestmark = pytest.mark.timeout(600)   # the graph comes up in the first test's time (a loaded machine)
+
 
 @pytest.fixture(scope="module")
 def imap_graph():

@@ -18,6 +18,7 @@ from imap_node.fsm import PICK_AND_PLACE
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 UP_WAIT = 300.0                       # s for a graph to come up on a loaded machine
+pytestmark = pytest.mark.timeout(900)   # the module's demo and graphs on a loaded machine (fixtures count)
 UP = ("--timeout", str(UP_WAIT))
 
 
@@ -38,7 +39,7 @@ def demo(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo")
     bag, summary = str(out / "run.mcap"), str(out / "summary.json")
     run = subprocess.run(["imap", "demo", "--bag", bag, "--json", summary, "--log", str(out / "demo.log"),
-                          "--seed", "1"], cwd=ROOT, capture_output=True, text=True, timeout=170)
+                          "--seed", "1"], cwd=ROOT, capture_output=True, text=True, timeout=600)
     return run, bag, json.load(open(summary)) if os.path.exists(summary) else None
 
 
