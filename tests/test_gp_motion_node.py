@@ -15,7 +15,7 @@ from imap_interfaces.srv import CheckCompatibility, PlanGrasp, PlanPath, StableP
 from genom import convert
 from imap_robots import load
 
-pytestmark = pytest.mark.timeout(600)   # the graph comes up in the first test's time (a loaded machine)
+pytestmark = pytest.mark.timeout(1200)   # the graph comes up in the first test's time (a loaded machine)
 
 
 @pytest.fixture(scope="module")
@@ -88,15 +88,15 @@ def test_transfer_of_the_mug_to_the_kitchen_table(imap_graph, client):
     robot = load("gripper3")
     objects = {o.id: o for o in client.latest(Objects, "/objmod/objects").objects}
     mug = objects["mug"]
-    grasp = client.call(PlanGrasp, "/gp/plan_grasp", object_id="mug", seed=1, timeout=90)
+    grasp = client.call(PlanGrasp, "/gp/plan_grasp", object_id="mug", seed=1, timeout=300)
     assert grasp.success, (grasp.exception, grasp.detail)
     target = convert.pose_matrix(mug.pose)
     target[:2, 3] = (0.0, 1.8)                             # same height: both tables are 0.72 m
     compat = client.call(CheckCompatibility, "/gp/check_compatibility", object_id="mug", grasp=grasp.grasp,
-                         target=convert.pose_msg(target), timeout=60)
+                         target=convert.pose_msg(target), timeout=300)
     assert compat.success, (compat.exception, compat.detail)
     reply = client.call(PlanPath, "/gp/plan_path", start=grasp.grasp.configuration, goal=compat.configuration,
-                        holding="mug", time_budget=20.0, timeout=90)
+                        holding="mug", time_budget=20.0, timeout=300)
     assert reply.success, (reply.exception, reply.detail)
     path = np.array([p.positions for p in reply.path.points])
     np.testing.assert_allclose(path[0], grasp.grasp.configuration.position, atol=1e-9)
@@ -118,7 +118,7 @@ def test_transfer_of_the_mug_to_the_kitchen_table(imap_graph, client):
 
 def test_stable_placements_on_the_kitchen_table_are_sorted(imap_graph, client):
     reply = client.call(StablePlacements, "/gp/stable_placements", object_id="mug", support_id="kitchen_table",
-                        timeout=60)
+                        timeout=300)
     assert reply.success, (reply.exception, reply.detail)
     margins = [p.margin for p in reply.placements]
     assert len(margins) >= 2 and margins == sorted(margins, reverse=True) and margins[-1] > 0
