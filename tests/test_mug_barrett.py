@@ -17,6 +17,7 @@ from genom.convert import pose_matrix, quaternion
 from imap_core.poses import quaternion_angle
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+pytestmark = pytest.mark.timeout(1200)   # the demo (its own 900 s timeout) on a loaded machine
 
 
 @pytest.fixture(scope="module")

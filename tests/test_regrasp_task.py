@@ -16,6 +16,7 @@ from genom.convert import pose_matrix, quaternion
 from imap_core.poses import quaternion_angle
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+pytestmark = pytest.mark.timeout(1500)   # the demo (its own 1200 s timeout) on a loaded machine
 STANDING = (0.92, -0.35, 0.82, 0.0, 0.0, math.pi / 2)   # scenes/regrasp.yaml: in the cubby
 
 
