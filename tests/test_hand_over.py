@@ -105,7 +105,7 @@ def test_an_object_no_two_hands_can_hold_falls_back_to_pick_and_place_near_the_r
         assert states[0] == "double_grasp" and states[i + 1] == "placements", states
         assert (not reply.calls[0].flag and "no_double_grasp" in reply.calls[0].exception) or \
             states[1:i] == ["giver_grasp", "swap_grasps", "giver_grasp", "swap_grasps"], states
-        assert "kitchen_table" in reply.calls[1].detail          # the support nearest robot 2
+        assert "kitchen_table" in reply.calls[i].detail          # the support nearest robot 2
         p = reply.final_pose.position
         assert 1.55 < p.y < 2.45 and abs(p.x) < 0.45 and not reply.held_by
         bad = client.call(HandOver, "/imap/hand_over", timeout=30, object_id="dice", giver="qarm", receiver="qarm")
