@@ -17,6 +17,25 @@ from genom.module import POSTER_QOS as LATCHED   # the posters' QoS, as the kit 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
+def bag_events(bag: str, types: dict):
+    """{service: [(request or None, response or None)]} of a recorded run's service events, for the
+    services of `types` ({service: srv type}), in log order, and the run's last /objmod/objects."""
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+
+    from imap_interfaces.msg import Objects
+    events, objects = {k: [] for k in types}, None
+    with open(bag, "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages():
+            name = channel.topic.removesuffix("/_service_event")
+            if name in types:
+                ev = deserialize_message(message.data, types[name].Event)
+                events[name].append((ev.request[0] if ev.request else None, ev.response[0] if ev.response else None))
+            elif channel.topic == "/objmod/objects":
+                objects = deserialize_message(message.data, Objects)
+    return events, objects
+
+
 def scene_graph(scene: str, *extra: str, timeout: float = 300.0) -> "Graph":
     """The IMAP graph (graphs/imap.yaml) with ObjMod's world from `scene` (a scenes/ file); `timeout`
     s to come up (a loaded machine)."""

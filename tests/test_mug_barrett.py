@@ -10,10 +10,9 @@ import subprocess
 
 import numpy as np
 import pytest
-from mcap.reader import make_reader
-from rclpy.serialization import deserialize_message
 
 from genom.convert import pose_matrix, quaternion
+from helpers import bag_events
 from imap_core.poses import quaternion_angle
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -31,21 +30,12 @@ def run(tmp_path_factory):
 
 
 def _bag(bag):
-    """The /imap/pick_and_place reply, the successful /objmod/attach and /objmod/detach replies, the
-    last /objmod/objects."""
-    from imap_interfaces.msg import Objects
+    """The successful /imap/pick_and_place, /objmod/attach and /objmod/detach replies, the last
+    /objmod/objects."""
     from imap_interfaces.srv import Attach, Detach, PickAndPlace
-    types = {"/imap/pick_and_place": PickAndPlace, "/objmod/attach": Attach, "/objmod/detach": Detach}
-    replies, objects = {k: [] for k in types}, None
-    with open(bag, "rb") as f:
-        for _, channel, message in make_reader(f).iter_messages():
-            name = channel.topic.removesuffix("/_service_event")
-            if name in types:
-                ev = deserialize_message(message.data, types[name].Event)
-                replies[name] += [r for r in ev.response if r.success]
-            elif channel.topic == "/objmod/objects":
-                objects = deserialize_message(message.data, Objects)
-    return replies, objects
+    events, objects = bag_events(bag, {"/imap/pick_and_place": PickAndPlace, "/objmod/attach": Attach,
+                                       "/objmod/detach": Detach})
+    return {k: [r for _, r in v if r is not None and r.success] for k, v in events.items()}, objects
 
 
 def test_the_barrett_hand_puts_the_mug_on_the_kitchen_table(run):

@@ -9,10 +9,9 @@ import subprocess
 
 import numpy as np
 import pytest
-from mcap.reader import make_reader
-from rclpy.serialization import deserialize_message
 
 from genom.convert import pose_matrix, quaternion
+from helpers import bag_events
 from imap_core.poses import quaternion_angle
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -32,20 +31,8 @@ def run(tmp_path_factory):
 
 
 def _events(bag):
-    """{service: [(request or None, response or None)]} and the last /objmod/objects."""
-    from imap_interfaces.msg import Objects
     from imap_interfaces.srv import Attach, Detach, Regrasp
-    types = {"/objmod/attach": Attach, "/objmod/detach": Detach, "/gp/regrasp": Regrasp}
-    events, objects = {k: [] for k in types}, None
-    with open(bag, "rb") as f:
-        for _, channel, message in make_reader(f).iter_messages():
-            name = channel.topic.removesuffix("/_service_event")
-            if name in types:
-                ev = deserialize_message(message.data, types[name].Event)
-                events[name].append((ev.request[0] if ev.request else None, ev.response[0] if ev.response else None))
-            elif channel.topic == "/objmod/objects":
-                objects = deserialize_message(message.data, Objects)
-    return events, objects
+    return bag_events(bag, {"/objmod/attach": Attach, "/objmod/detach": Detach, "/gp/regrasp": Regrasp})
 
 
 def test_the_box_is_put_down_once_regrasped_and_stands_in_the_cubby(run):
