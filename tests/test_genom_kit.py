@@ -308,6 +308,68 @@ def test_wait_poster_past_its_deadline_gives_the_last_value_to_on_timeout():
     assert a.wait_poster("value", positive, timeout=-1.0, on_timeout=unknown) is inputs["value"]
 
 
+def test_a_codel_reads_a_published_poster_only_once_its_latched_value_arrived(client):
+    """In-process: a poster that exists but whose value has not crossed yet (discovery at start-up)
+    is waited for by a codel's read (a request is never served from a state the graph has, as if there
+    were none); the executor's own reads never wait; a poster nobody publishes reads None at once."""
+    import threading
+
+    from rclpy.executors import SingleThreadedExecutor
+
+    from genom.module import POSTER_QOS, Module
+    from genom.task import TaskThread
+
+    class Codel(TaskThread):      # a task's thread, reading as a codel does
+        def __init__(self, module, got):
+            threading.Thread.__init__(self, daemon=True)
+            self.module, self.got = module, got
+
+        def run(self):
+            self.got.append(self.module.read("value"))
+
+    module = Module(demo, "demo_reader", {"watched": "late_writer"})
+    executor = SingleThreadedExecutor()
+    executor.add_node(module.node)
+
+    def spin():
+        while not module.killed.is_set():
+            executor.spin_once(timeout_sec=0.02)
+    spinning = threading.Thread(target=spin, daemon=True)
+    spinning.start()
+    with client.lock:
+        pub = client.node.create_publisher(Float64, "/late_writer/value", POSTER_QOS)
+    try:
+        deadline = time.monotonic() + 60
+        while module.node.count_publishers("/late_writer/value") == 0:
+            assert time.monotonic() < deadline, "the reader never saw the writer"
+            time.sleep(0.01)
+        assert module.read("value") is None         # not a codel: no wait, nothing yet
+        got = []
+        reader = Codel(module, got)
+        reader.start()
+        time.sleep(0.3)                              # the codel is waiting (its read has not returned)
+        assert not got
+        pub.publish(Float64(data=3.0))
+        reader.join(timeout=60)
+        assert got and got[0] is not None and got[0].data == 3.0, got
+    finally:
+        module.killed.set()
+        spinning.join(timeout=5)
+        with client.lock:
+            client.node.destroy_publisher(pub)
+        module.shutdown()
+        executor.shutdown()
+    alone = Module(demo, "demo_alone", {"watched": "nobody"})
+    try:
+        got = []
+        reader = Codel(alone, got)
+        reader.start()
+        reader.join(timeout=5)
+        assert got == [None]
+    finally:
+        alone.shutdown()
+
+
 def _peer():
     from ament_index_python.packages import get_package_prefix
 

@@ -55,19 +55,25 @@ def test_a_played_run_recorded_again_is_the_same_run_at_the_recorded_pace(tmp_pa
 
 
 def test_held_posters_are_latched_for_a_late_subscriber(client):
+    """The subscriber comes after the whole bag has been played: it still gets the last state."""
     proc = play("--rate", "50", "--topics", "/imap/state", "--hold", "--delay", "0.2")
+    lines = []
     try:
-        last = client.latest(ImapState, "/imap/state", timeout=60,   # the task's last state, latched
-                             where=lambda m: m.state == "done")
+        for line in proc.stdout:     # the player's own word that every message has been published
+            lines.append(line)
+            if "messages played" in line:
+                break
+        last = client.latest(ImapState, "/imap/state", timeout=60)   # the task's last state, latched
         assert last.state == "done", last
     finally:
         proc.send_signal(signal.SIGINT)
         try:
-            out = proc.communicate(timeout=10)[0]
+            lines.append(proc.communicate(timeout=30)[0])
         finally:
             if proc.poll() is None:
                 os.killpg(proc.pid, signal.SIGKILL)
                 proc.wait()
+    out = "".join(lines)
     recorded = {t: n for t, _, n, _ in summary(BAG)["topics"]}
     assert proc.returncode == 0 and f"{recorded['/imap/state']} messages played" in out, out
 

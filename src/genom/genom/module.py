@@ -47,6 +47,7 @@ POSTER_QOS = QoSProfile(
 )
 WATCHDOG_PERIOD = 0.05  # s between the control task's checks of stopping activities and calls
 SWITCH_INTERVAL = 0.001  # s: a codel computing in Python hands the GIL to the executor this often
+INPUT_WAIT = 10.0  # s a codel's read waits for the latched value of a poster that exists but has not arrived
 
 
 class Module(Builtins, Requests):
@@ -70,6 +71,8 @@ class Module(Builtins, Requests):
         sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
         self._activities: dict[int, RunningActivity] = {}
         self._inputs: dict[str, object] = {}
+        self._input_topics = {inp.name: inp.topic.format(**vars(self.params)) for inp in component.inputs}
+        self._arrived = {inp.name: threading.Event() for inp in component.inputs}
         self._dirty = True
         self.killed = threading.Event()
         self.ids = SimpleNamespace()
@@ -116,8 +119,15 @@ class Module(Builtins, Requests):
         self._posters[poster].publish(msg)
 
     def read(self, name: str):
-        """Last value received on input port `name` (None before the first)."""
-        return self._inputs.get(name)
+        """Last value received on input port `name` (None before the first). A codel's read of a
+        poster that is published but whose latched value has not arrived yet (discovery after start-up)
+        waits for it, up to INPUT_WAIT s: a request is never served from a missing state the graph has."""
+        msg = self._inputs.get(name)
+        if (msg is None and isinstance(threading.current_thread(), TaskThread)
+                and self.node.count_publishers(self._input_topics[name]) > 0):
+            self._arrived[name].wait(INPUT_WAIT)
+            msg = self._inputs.get(name)
+        return msg
 
     def call(self, client: str, request, timeout: float | None = None):
         """A future of the reply; fails with genom::timeout / genom::no_server (see `calls.py`)."""
@@ -126,6 +136,7 @@ class Module(Builtins, Requests):
     def _input_cb(self, name):
         def cb(msg):
             self._inputs[name] = msg
+            self._arrived[name].set()
         return cb
 
     def shutdown(self):

@@ -79,7 +79,8 @@ def run(args) -> int:
         time.sleep(args.delay)    # subscribers discover the publishers first
         with open(args.file, "rb") as f:
             first, t0 = None, time.monotonic()
-            for _, channel, message in make_reader(f).iter_messages(log_time_order=True):
+            chosen = sorted({topic for topic, _, _ in topics.values()})
+            for _, channel, message in make_reader(f).iter_messages(topics=chosen, log_time_order=True):
                 if stop["now"]:
                     break
                 pub = publishers.get(channel.id)
