@@ -11,6 +11,7 @@ from imap_robots import params as P
 from .nonconvex import METHODS
 from .path_planning import PLANNERS
 
+HUMAN_HAND = "human_hand"
 MAX_FACES = 500_000   # triangles (and vertices) of an inline mesh, as ObjMod's max_faces default
 
 
@@ -93,7 +94,8 @@ def check_decompose(c):
 def check_double(c):
     r = c.req
     known_end_effector(r.end_effector)
-    known_end_effector(r.second_end_effector)
+    if r.second_end_effector != HUMAN_HAND:       # the receiver may be the human (thesis 3.7.1)
+        known_end_effector(r.second_end_effector)
     if r.friction < 0:
         raise BadInput("friction must be >= 0")
     object_given(r)

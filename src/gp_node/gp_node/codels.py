@@ -19,7 +19,7 @@ from imap_robots.scene import Scene
 from . import decomposition, inputs, motions, path_planning, placements, regrasp as rg
 from .checks import object_given
 from .compatibility import placing_configuration
-from .double_grasp import plan_double, too_small
+from .double_grasp import end_effector, plan_double, too_small
 from .msgs import counts_msg, grasp_msg, meshes_msg, path_msg, placement_msgs, regrasp_counts, step_msgs
 from .nonconvex import plan_by_parts
 from .placement_cache import PlacementCache
@@ -182,7 +182,7 @@ def plan_double_grasp(a):
     r = a.req
     model, _, pose = inputs.target(a, inputs.world(a), r.object_id, r.pose)
     giver = load(r.end_effector or "gripper3")
-    receiver = load(r.second_end_effector or giver.end_effector)
+    receiver = end_effector(r.second_end_effector or giver.end_effector)   # or the human hand (3.7.1)
     mu = r.friction or DEFAULT_FRICTION
     try:
         first, second, parts, tried, counts = plan_double(giver, receiver, model, pose, friction=mu, seed=r.seed)

@@ -9,7 +9,7 @@ grasp planner plans on each (frames from the component, contacts, quality and co
 whole object, hand alone: where the robots stand is decided later, by the exchange), and the pairs
 of grasps, best first by their lower quality, are checked hand against hand (coal). The first
 pair of hands apart is the answer; "if the planner finds a grasp for a second manipulator, a human
-will find it or even a better one".
+will find it or even a better one". The second hand may be the human hand of 3.7.1 (human_hand).
 """
 from __future__ import annotations
 
@@ -18,10 +18,12 @@ import itertools
 import coal
 import numpy as np
 
-from imap_robots import collision
+from imap_robots import collision, load
 from imap_robots import params as P
 
-from . import decomposition, lien_amato
+from imap_robots.human_hand import FINGER_RADIUS, FINGERS, HumanHand
+
+from . import decomposition, human_hand, lien_amato
 from .planner import Counts, plan
 from .reach import HandChecker, finger_joints
 
@@ -30,16 +32,29 @@ CANDIDATES = 10     # grasps planned on each component
 TRIES = 24          # pairs of components tried at most
 SMALLEST = 0.02     # of the object's volume: smaller parts are left ("small and less interesting")
 HAND_WIDTH = {"gripper3": P.GRIPPER3_TIP_SPACING + 2 * P.GRIPPER3_TIP_RADIUS,   # m of the object a
-              "barrett": 2 * P.BH_PALM_RADIUS}                                   # hand's fingers cover
+              "barrett": 2 * P.BH_PALM_RADIUS,                                   # hand's fingers cover
+              "human_hand": 2 * (FINGERS[1][1][1] + FINGER_RADIUS)}              # (index and middle)
+
+
+def end_effector(name: str):
+    """The hand IGP_op plans for: a robot model (imap_robots.load), or the human hand (3.7.1)."""
+    return HumanHand() if name == HumanHand.end_effector else load(name)
+
+
+def planner_of(hand):
+    """The grasp planner of a hand: planner.plan, or the human hand's (human_hand.plan)."""
+    return human_hand.plan if isinstance(hand, HumanHand) else plan
 
 
 class Hands:
     """The two end effectors' geometries at grasp frames, checked against each other."""
 
     def __init__(self, robot_a, robot_b):
-        self.sides = [HandChecker(r, []) for r in (robot_a, robot_b)]
+        self.sides = [r if isinstance(r, HumanHand) else HandChecker(r, []) for r in (robot_a, robot_b)]
 
     def _placed(self, side, grasp):
+        if isinstance(side, HumanHand):
+            return side.placed(grasp.frame, grasp.fingers)
         poses = grasp.frame @ side.placements(finger_joints(side.robot, grasp.fingers))
         return [(shape, coal.Transform3s(p[:3, :3].copy(), p[:3, 3].copy())) for shape, p in zip(side.shapes, poses)]
 
@@ -93,7 +108,8 @@ def plan_double(robot_a, robot_b, obj, pose, obstacles=(), *, levels: int = LEVE
         tried += 1
         found = []
         for robot, part in ((robot_a, part_a), (robot_b, part_b)):
-            grasps, c = plan(robot, obj, pose, obstacles, free_hand=True, collect=CANDIDATES, part=obj.part(part), **kw)
+            grasps, c = planner_of(robot)(robot, obj, pose, obstacles, free_hand=True, collect=CANDIDATES,
+                                          part=obj.part(part), **kw)
             counts.add(c)
             found.append(grasps)
             if not grasps:

@@ -45,7 +45,8 @@ ROUNDS = 2                                   # rounds before giving up
 class Side:
     """One chain of the hand-over: a robot (imap_robots.Robot) or a Human, its grasp on the object
     (4x4, object -> tool / hand frame), its current base pose (x, y, theta; the human's is its
-    pose) and finger joint values at the grasp (robot.finger_idx order; default open)."""
+    pose) and finger joint values at the grasp (robot.finger_idx order; default open; the human's:
+    imap_robots.human_hand's values, default None: the palm alone)."""
     agent: object
     grasp: np.ndarray
     base: np.ndarray | None = None
@@ -55,6 +56,7 @@ class Side:
         self.grasp = np.asarray(self.grasp, float)
         if self.human:
             self.base = np.asarray(self.agent.pose, float)
+            self.fingers = None if self.fingers is None else np.asarray(self.fingers, float)
         else:
             self.base = np.asarray(self.base, float)
             self.fingers = self.agent.open_fingers() if self.fingers is None else np.asarray(self.fingers, float)
@@ -147,6 +149,7 @@ class Checker:
                        None if receiver.human else Scene(receiver.agent, list(obstacles), attached=held(receiver))]
         self.data = [s and s.data() for s in self.scenes]
         self.human = receiver.agent if receiver.human else None
+        self.human_values = receiver.fingers if receiver.human else None   # the hand's, at its grasp
         self.robots = []
         for scene in filter(None, self.scenes):
             shapes = [g.geometry for g in scene.robot.geom.geometryObjects]
@@ -164,7 +167,7 @@ class Checker:
         if self.human is None and self.scenes[1].collisions(q_receiver, self.data[1]):
             return "receiver_collides"
         if self.human:
-            _, shapes, poses = zip(*self.human.hand(receiver_hand))
+            _, shapes, poses = zip(*self.human.hand(receiver_hand, self.human_values))
             other = shapes, bounding_spheres(shapes), np.array(poses)
         else:
             other = self._placed(1)

@@ -2,7 +2,7 @@
 request /gp/exchange_configurations: a thin adapter from the request to gp_node.exchange.
 
 The giver is a robot instance, the receiver another one or `human` (imap_robots.Human at the
-request's pose). The grasps are IGP_op's pair, planned where the object is now (world frames; their
+request's pose, its grasp IGP_op's human_hand one: the hand's fingers at it are checked too). The grasps are IGP_op's pair, planned where the object is now (world frames; their
 `configuration` holds the finger joints at the grasp). The world's other objects are the obstacles;
 each robot is checked against the other by the sampler itself. The valid configurations are kept
 per scene (an ExchangeRoadmap in gP's internal data) for the next request.
@@ -14,11 +14,12 @@ import numpy as np
 from genom import ETHER, BadInput, GenomError, convert
 from imap_interfaces.msg import ExchangeConfiguration, ExchangeCounts
 from imap_robots import Human, load
+from imap_robots.human_hand import HumanHand
 
 from . import robots
 from .exchange import ExchangeRoadmap, Side, exchange_configurations as sample
 
-HUMAN = "human"
+HUMAN, HUMAN_HAND = "human", "human_hand"
 RADIUS, KEEP = 1.0, 10
 
 
@@ -37,8 +38,9 @@ def check(c):
         raise BadInput(f"radius {r.radius} not in [0, 5] m (0: {RADIUS})")
     for which in ("first", "second"):
         g = getattr(r, which)
-        if g.end_effector not in ("", "gripper3", "barrett"):
-            raise BadInput(f"{which}: unknown end effector {g.end_effector!r}")
+        hands = ("", "gripper3", "barrett") + ((HUMAN_HAND,) if which == "second" and r.receiver == HUMAN else ())
+        if g.end_effector not in hands:
+            raise BadInput(f"{which}: unknown end effector {g.end_effector!r} (one of {', '.join(hands[1:])})")
 
 
 def _side(a, instance, grasp, object_pose) -> Side:
@@ -81,7 +83,7 @@ def exchange_configurations(a):
     if r.receiver == HUMAN:
         p = r.human
         receiver = Side(Human((p.position.x, p.position.y, _yaw(p))), np.linalg.inv(held.pose)
-                        @ convert.pose_matrix(r.second.grasp_frame))
+                        @ convert.pose_matrix(r.second.grasp_frame), fingers=_hand_values(r.second))
     else:
         receiver = _side(a, r.receiver or a.params.qarm2, r.second, held.pose)
     roadmap = a.ids.__dict__.setdefault("exchanges", ExchangeRoadmap())
@@ -93,6 +95,14 @@ def exchange_configurations(a):
     a.rep.configurations = [_configuration_msg(giver, receiver, c) for c in ex.configurations]
     a.rep.detail = ex.counts.summary()
     return ETHER
+
+
+def _hand_values(grasp):
+    """The human hand's values at its grasp (IGP_op's human_hand configuration), None if not given."""
+    c = grasp.configuration
+    if grasp.end_effector != HUMAN_HAND or list(c.name) != list(HumanHand.finger_names):
+        return None
+    return np.asarray(c.position, float)
 
 
 def _yaw(pose) -> float:

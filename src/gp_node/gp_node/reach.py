@@ -22,6 +22,8 @@ def finger_joints(robot, fingers: np.ndarray, margin: float = 0.0) -> np.ndarray
     """Finger joint values of the configuration from the contact generator's finger values."""
     if robot.end_effector == "gripper3":
         return np.clip(fingers + margin, *P.GRIPPER3_STROKE)
+    if robot.end_effector == "human_hand":     # imap_robots.human_hand: (tau, three flexions)
+        return robot.joints(fingers, margin)
     spread, inner = fingers[0], np.clip(fingers[1:] - margin, *P.BH_INNER_RANGE)
     return robot.barrett_joints(spread, inner)
 

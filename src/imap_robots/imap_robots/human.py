@@ -5,8 +5,9 @@ A standing adult (1.75 m) at a given pose (x, y, theta) on the floor, facing its
 and the arms at rest are capsules, the torso a box, the head a sphere (coal). The right arm's
 reachable workspace is a sphere shell about the shoulder, between a minimal and a maximal reach,
 in front of the chest. The hand is given by its grasp frame (as a robot's tool frame: origin at the
-grasp centre, Z out of the palm towards the object); its collision volume is a box about the palm
-behind that frame, and the forearm a capsule from the shoulder to the palm.
+grasp centre, Z out of the palm towards the object); its collision volume is the hand of
+human_hand (the palm box behind that frame and, at a grasp, the thumb's, index's and middle
+finger's links), and the forearm a capsule from the shoulder to the palm.
 """
 from __future__ import annotations
 
@@ -15,13 +16,14 @@ from dataclasses import dataclass
 import coal
 import numpy as np
 
+from .human_hand import PALM, PALM_OFFSET, HumanHand
+
 # body frame: x forward, y to the left, z up, origin on the floor between the feet (m)
 SHOULDER = (0.0, -0.19, 1.42)     # the right shoulder joint
 REACH = (0.30, 0.62)              # shoulder -> palm centre, arm bent to stretched
 FRONT = 0.15                      # the palm at least this far in front of the chest's centre plane
 APPROACH_COS = -0.3               # palm normal (tool Z) vs shoulder -> palm: not turned back on the body
-PALM = (0.085, 0.10, 0.03)        # palm box: across the knuckles (x), wrist -> knuckles (y), thickness (z)
-PALM_OFFSET = 0.06                # palm box centre behind the grasp frame, along -Z
+# the hand of thesis 3.7.1 (human_hand): its palm box (PALM) centred PALM_OFFSET behind the grasp frame
 ARM_RADIUS = 0.045
 # (name, shape factory, pose in the body frame as (x, y, z) of the shape's centre; capsules along z)
 BODY = (
@@ -96,13 +98,16 @@ class Human:
         """The body in imap_robots.scene.Scene's obstacle form (name, coal geometry, None, pose)."""
         return [(name, shape, None, pose) for name, shape, pose in self.body()]
 
-    def hand(self, hand_pose: np.ndarray) -> list:
-        """The reaching hand and arm at a grasp frame: [(name, coal geometry, 4x4 world pose)]:
-        the palm box behind the frame and the forearm capsule from the shoulder to the palm."""
+    def hand(self, hand_pose: np.ndarray, values=None) -> list:
+        """The reaching hand and arm at a grasp frame: [(name, coal geometry, 4x4 world pose)]: the
+        palm box behind the frame, the fingers' links at the hand's `values` (human_hand: tau and
+        three flexions; None: the palm alone) and the forearm capsule from the shoulder to the palm."""
         hand_pose = np.asarray(hand_pose, float)
-        palm = hand_pose.copy()
-        palm[:3, 3] = self.palm_centres(hand_pose)[0]
-        arm_end = palm[:3, 3] - (PALM[2] / 2 + ARM_RADIUS) * hand_pose[:3, 2]
+        hand = HumanHand()
+        poses = hand_pose @ hand.placements(hand.open_fingers() if values is None else values)
+        parts = list(zip(hand.shapes, poses))[:1 if values is None else None]
+        arm_end = poses[0][:3, 3] - (PALM[2] / 2 + ARM_RADIUS) * hand_pose[:3, 2]
         length = max(np.linalg.norm(arm_end - self.shoulder), 1e-3)
-        return [(f"{self.name}:palm", coal.Box(*PALM), palm),
-                (f"{self.name}:arm", coal.Capsule(ARM_RADIUS, length), _segment_pose(self.shoulder, arm_end))]
+        names = ["palm"] + [f"{f}{k}" for f in ("thumb", "index", "middle") for k in (1, 2, 3)]
+        return [(f"{self.name}:{n}", g, p) for n, (g, p) in zip(names, parts)] + \
+            [(f"{self.name}:arm", coal.Capsule(ARM_RADIUS, length), _segment_pose(self.shoulder, arm_end))]
