@@ -60,6 +60,13 @@ def _ok(fake, client, req):
     return reply
 
 
+def _to_human(answer=_ok):
+    fake = HandFake(answer, receiver="human", support_id="")
+    fake.local.t.human_pose = _pose(2.3, 1.0, 0.0)
+    fake.local.t.receiver_xy = (2.3, 1.0)
+    return fake
+
+
 def _run(fake):
     fake.requests = []
     return fake.run()
@@ -180,9 +187,50 @@ def test_the_request_is_checked_before_anything_moves():
     check(object_id="can")                                       # qarm -> qarm2 by default
     check(object_id="can", giver="qarm2", receiver="qarm", support_id="kitchen_table")
     for bad in (dict(), dict(object_id="can", receiver="qarm"), dict(object_id="can", giver="qarm3"),
-                dict(object_id="can", receiver="human"), dict(object_id="can", target=_pose(1.0, 1.0, 1.0))):
+                dict(object_id="can", receiver="human", support_id="kitchen_table"),   # the human keeps it
+                dict(object_id="can", target=_pose(1.0, 1.0, 1.0))):
         if "target" in bad:
             bad["target"].orientation.w = 2.0                    # not a unit quaternion
         with pytest.raises(GenomError) as e:
             check(**bad)
         assert e.value.name == "genom::bad_input", bad
+
+
+def test_to_the_human_the_giver_holds_it_until_the_human_took_it_then_lets_go():
+    fake = _to_human()
+    assert _run(fake) == (None, "")
+    assert fake.states == GIVER + ["h_receive", "h_attach", "g_open", "g_detach", "g_retreat", "g_leave"]
+    sent = [c for c, _ in fake.requests]
+    assert not {"xarm2", "close2", "open2", "stop2"} & set(sent)
+    igp = next(r for c, r in fake.requests if c == "IGP_op")
+    ec = next(r for c, r in fake.requests if c == "EC_op")
+    assert igp.second_end_effector == "human_hand" and ec.receiver == "human" and ec.human.position.x == 2.3
+    receive = next(r for c, r in fake.requests if c == "receive")
+    assert receive.id == "can"
+    attaches = [(c, r.robot) for c, r in fake.requests if c in ("attach", "detach")]
+    assert attaches == [("attach", "qarm"), ("attach", "human"), ("detach", "qarm")]
+    assert sent.index("receive") < sent.index("open")                     # released after the take
+    assert fake.local.t.holders() == ["human"]
+
+
+def test_not_taken_by_the_human_ends_with_the_giver_holding_it():
+    def answer(fake, client, req):
+        if client == "receive":
+            fake.requests.append((client, req))
+            return next(c.type for c in CLIENTS if c.name == client).Response(success=False,
+                                                                              exception="human::not_taken")
+        return _ok(fake, client, req)
+    fake = _to_human(answer)
+    name, detail = _run(fake)
+    assert name == "imap::not_taken" and "can is held by qarm" in detail
+    assert "open" not in [c for c, _ in fake.requests]
+
+
+def test_the_human_receiver_table_is_closed():
+    machine = rows("qarm", "human")
+    table = stages.table(machine)
+    for r in machine:
+        for nxt in (r.on_true, r.on_false):
+            assert stages.is_terminal(nxt) or nxt in table, (r.state, nxt)
+        assert r.client == "" or (r.client in {c.name for c in CLIENTS} and r.deadline is not None), r.state
+    assert "/human/receive" in fsm.render("hand_over_human") and "human" in watch.MODULES

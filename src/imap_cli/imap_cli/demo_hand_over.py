@@ -1,8 +1,10 @@
 """`imap demo --task hand_over`: the hand-over of thesis 2.4 (Fig. 2.6), end to end, every module a
 process: robot 1 takes the object from the living-room table and hands it to robot 2, which puts it
-on the kitchen table (graphs/handover.yaml, scenes/handover.yaml). Recorded like the pick-and-place
-demo (demo.py); succeeds only if the object ends at the receiver's target (1 cm, 5 degrees) after a
-hand-over (not the fallback), with both attaches and the giver's detach after the receiver's attach.
+on the kitchen table (graphs/handover.yaml, scenes/handover.yaml); with `--receiver human`, to the
+human, who takes it (its take_after parameter: TAKE_AFTER s after the offer) and keeps it. Recorded
+like the pick-and-place demo (demo.py); succeeds only if the object ends at the receiver's target
+(1 cm, 5 degrees; the human: in its hand where it was presented) after a hand-over (not the
+fallback), with both attaches and the giver's detach after the receiver's attach.
 """
 from __future__ import annotations
 
@@ -11,16 +13,17 @@ import time
 
 from .demo import PLANNING, print_calls, report, run_task
 
-MODULES = ["qarm", "xarm", "fingm", "qarm2", "xarm2", "fingm2", "gp", "objmod", "imap"]
+MODULES = ["qarm", "xarm", "fingm", "qarm2", "xarm2", "fingm2", "gp", "objmod", "imap", "human"]
 PLANNING_OPS = PLANNING | {"IGP_op", "EC_op"}
 RECORDED = ("/imap/hand_over/_service_event", "/imap/state", "/qarm/state", "/qarm2/state", "/objmod/objects")
+HUMAN, TAKE_AFTER = "human", 2.0   # s the demo's human waits after the offer before it takes the object
 
 
-def handed(calls) -> bool:
+def handed(calls, receiver: str = "qarm2") -> bool:
     """Both attaches, and the giver's detach after the receiver's attach (successful calls, in order)."""
     order = [c.state for c in calls if c.flag]
-    return all(s in order for s in ("g_attach", "r_attach", "g_detach")) and \
-        order.index("r_attach") < order.index("g_detach")
+    took = "h_attach" if receiver == HUMAN else "r_attach"
+    return all(s in order for s in ("g_attach", took, "g_detach")) and order.index(took) < order.index("g_detach")
 
 
 def run(args) -> int:
@@ -35,19 +38,24 @@ def run(args) -> int:
     log = open(log_path, "w")
     t0 = time.monotonic()
     params = [f"{q}.{k}:={v}" for q in ("qarm", "qarm2") for k, v in (("time_scale", args.time_scale), ("scene", scene))]
-    params += [f"objmod.scene:={scene}", f"objmod.follow_period:={args.follow_period}"]
-    req = HandOver.Request(object_id=args.object, giver="qarm", receiver=args.receiver, support_id=args.support,
-                           seed=args.seed)
-    req.target.position.x, req.target.position.y, req.target.orientation.w = args.x, args.y, 1.0
-    intro = (f"imap demo: qarm hands {args.object} to {args.receiver}, which puts it on {args.support} near "
-             f"({args.x}, {args.y}) [scene {os.path.relpath(scene, root)}, seed {args.seed}, time scale "
-             f"{args.time_scale}]")
+    params += [f"objmod.scene:={scene}", f"objmod.follow_period:={args.follow_period}", f"human.scene:={scene}"]
+    human = args.receiver == HUMAN
+    req = HandOver.Request(object_id=args.object, giver="qarm", receiver=args.receiver, seed=args.seed)
+    if human:   # the human keeps it; it takes it by itself TAKE_AFTER s after the offer
+        params.append(f"human.take_after:={TAKE_AFTER}")
+        then = f"who takes it after {TAKE_AFTER:g} s and keeps it"
+    else:
+        req.support_id = args.support
+        req.target.position.x, req.target.position.y, req.target.orientation.w = args.x, args.y, 1.0
+        then = f"which puts it on {args.support} near ({args.x}, {args.y})"
+    intro = (f"imap demo: qarm hands {args.object} to {args.receiver}, {then} [scene "
+             f"{os.path.relpath(scene, root)}, seed {args.seed}, time scale {args.time_scale}]")
     out = run_task(graph, params, MODULES, RECORDED, args, log, log_path, HandOver, "/imap/hand_over", req, intro)
     if isinstance(out, int):
         return out
     rep, task = out
     print_calls(rep.calls, 16)
-    passed = handed(rep.calls)
+    passed = handed(rep.calls, args.receiver)
     return report(args, rep, task, t0, PLANNING_OPS, passed=passed and not rep.fallback,
                   task_note=" (fallback)" if rep.fallback else "", pose_note=f", handed over: {passed}",
                   fallback=rep.fallback, handed=passed)

@@ -74,7 +74,8 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--bag", default=None, help="default bags/<task>.mcap")
     d.add_argument("--task", choices=("pick_and_place", "hand_over"), default="pick_and_place",
                    help="hand_over: robot 1 hands the object to robot 2 (graphs/handover.yaml)")
-    d.add_argument("--receiver", default="qarm2", help="hand_over: the receiving robot instance")
+    d.add_argument("--receiver", default="qarm2", help="hand_over: the receiving robot instance, or human "
+                   "(the human takes it and keeps it)")
     d.add_argument("--json", default=None, help="also write the summary here")
     d.add_argument("--log", default=None, help="the modules' output (default ros_ws/log/demo.log)")
     d.add_argument("--timeout", type=float, default=None, help="s for the task's reply (180; hand_over 600)")

@@ -7,19 +7,23 @@ the task with success; `!name` ends it with that exception; `failed` with the ta
 """
 from __future__ import annotations
 
-from .hand_over import HAND_OVER
+from .hand_over import HAND_OVER, HUMAN, rows
 from .pick_and_place import PICK_AND_PLACE
 from .stages import failure_name
 
-MACHINES = {"pick_and_place": PICK_AND_PLACE, "hand_over": HAND_OVER}
-FIGURES = {"pick_and_place": "thesis Fig. 2.3", "hand_over": "thesis Fig. 2.6; robot 1 qarm gives, robot 2 qarm2 takes"}
+MACHINES = {"pick_and_place": PICK_AND_PLACE, "hand_over": HAND_OVER, "hand_over_human": rows("qarm", HUMAN)}
+FIGURES = {"pick_and_place": "thesis Fig. 2.3", "hand_over": "thesis Fig. 2.6; robot 1 qarm gives, robot 2 qarm2 takes",
+           "hand_over_human": "thesis Fig. 2.6, 3.7.1; robot 1 qarm gives, the human takes (/human/take)"}
 NOTES = {"pick_and_place": (
     "start at 'placements' (or 'grasps' given a target pose). A module lost or late, or an abort: 'halt'",
     "('halt_held' holding the object). 'failed': the first failure, and where the object is."),
     "hand_over": (
     "start at 'double_grasp'. No double grasp or exchange: 'fallback' into pick-and-place's rows ('placements'",
     "onwards) onto the support nearest the receiver. A module lost or late, or an abort: 'halt' / 'halt_held' stop",
-    "both robots. 'failed': the first failure, and who holds the object.")}
+    "both robots. 'failed': the first failure, and who holds the object."),
+    "hand_over_human": (
+    "start at 'double_grasp' (IGP_op with human_hand). The robot holds the object at the exchange until the human",
+    "takes it (/human/receive ends after /human/take); a failure or abort: 'halt' / 'halt_held' stop the robot.")}
 
 
 def _false(r) -> str:

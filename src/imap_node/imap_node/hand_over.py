@@ -9,6 +9,12 @@ two-hand hold); the giver opens, is detached and retreats; the receiver carries 
 if the request gives one. The rows of each robot call its own modules (robot 1: qarm, xarm, fingm;
 robot 2: qarm2, xarm2, fingm2), the gP and ObjMod requests name it (`robot`).
 
+To the human (receiver `human`, thesis 3.7.1): IGP_op's second grasp is the human hand's, EC_op puts
+it inside the human's reach in front of its body; the giver carries the object there and holds it
+until the human takes it (human_node's /human/receive ends after the human's /human/take); the human
+is attached in ObjMod (its hand poster leads the object once the giver lets go), the giver opens, is
+detached and retreats. The human keeps it.
+
 Without a double grasp (the object too small or too big for two hands) or an exchange, the fallback
 of 2.2: the giver places the object by pick-and-place (pick_and_place.PICK_AND_PLACE's rows) on the
 support nearest the receiver; the reply says so (`fallback`). A module lost or late, or an abort,
@@ -25,14 +31,15 @@ from sensor_msgs.msg import JointState
 
 from imap_interfaces.msg import Grasp
 from imap_interfaces.srv import (Attach, CheckCompatibility, Close, Detach, ExchangeConfigurations, Open,
-                                 PlanDoubleGrasp, StablePlacements, Stop)
+                                 PlanDoubleGrasp, SetObjectPose, StablePlacements, Stop)
 
 from .pick_and_place import (APPROACH, CHECK, GRASP_BUDGET, HALT, HAND, INTENSITY, PATH_BUDGET, PICK_AND_PLACE,
                              TIMING, WORLD, Task, _arm_and_base, _fixed, _home, _next_spot, _path, _plan,
                              _planned, _track, _turn, _yaw)
 from .stages import Row
 
-HUMAN = "human"
+HUMAN, HUMAN_HAND = "human", "human_hand"   # the human receiver (human_node) and its hand (thesis 3.7.1)
+HUMAN_WAIT = 330.0         # s the human may take to take the object (human_node's patience, 300 s, and a margin)
 EXCHANGE_BUDGET = 30.0     # s of EC_op (it samples two rounds of 1024 object poses at most)
 ROBOTS = ("qarm", "qarm2")  # robot k's instances: qarm, xarm, fingm, then <module>k (README "Two robots")
 
@@ -56,6 +63,7 @@ class HandTask(Task):
     pick: JointState | None = None     # CT_op: the giver holding the object where it rests
     swapped: bool = False              # the giver took IGP_op's second grasp (the first did not pick it)
     fallback: bool = False             # 2.2: no double grasp or no exchange: pick-and-place instead
+    human_pose: Pose | None = None     # where the human receiver stands (/human/pose)
 
     def holders(self) -> list[str]:
         return list(self.obj().held_by)
@@ -73,7 +81,7 @@ def _grasps(t, reply):
 
 def _exchange(t):
     return ExchangeConfigurations.Request(object_id=t.object_id, first=t.first, second=t.second, giver=t.giver,
-                                          receiver=t.receiver, seed=t.seed)
+                                          receiver=t.receiver, seed=t.seed, human=t.human_pose or Pose())
 
 
 def _exchanges(t, reply):
@@ -106,6 +114,17 @@ def _swap(t):
         return False, "neither grasp of the pair picks the object where it rests (RG_op would be needed)"
     t.swapped, t.first, t.second = True, t.second, t.first
     return True, "the giver takes IGP_op's second grasp, the receiver the first"
+
+
+def _presented(t, reply):
+    """The human took it: where it was presented (EC_op's object pose) is where it should stay, in its hand."""
+    t.target = t.exchanges[t.e].object_pose
+
+
+def _swap_for(human: bool):
+    """_swap, but not to the human hand's grasp: a robot cannot take it."""
+    return (lambda t: (False, "CT_op refused the giver's grasp where the object rests; the other is the human "
+                              "hand's")) if human else _swap
 
 
 def _may_carry(t):
@@ -164,16 +183,18 @@ def _let_go(p: str, who: str, k: str, after: str) -> tuple[Row, ...]:
 
 
 def hand_over(giver: str = "qarm", receiver: str = "qarm2") -> tuple[Row, ...]:
-    """The rows of the hand-over from `giver` to `receiver` (robot instances)."""
-    g, r = suffix(giver), suffix(receiver)
+    """The rows of the hand-over from `giver` (a robot instance) to `receiver` (another, or the human)."""
+    g, human = suffix(giver), receiver == HUMAN
     return (
         Row("double_grasp", "IGP_op", "/gp/plan_double_grasp", "giver_grasp", "fallback", "IGP_op",
-            build=lambda t: PlanDoubleGrasp.Request(object_id=t.object_id, seed=t.seed), take=_grasps,
-            deadline=_planned(GRASP_BUDGET)),
+            build=lambda t: PlanDoubleGrasp.Request(object_id=t.object_id, seed=t.seed,
+                                                    second_end_effector=HUMAN_HAND if human else ""),
+            take=_grasps, deadline=_planned(GRASP_BUDGET)),
         Row("giver_grasp", "CT_op", "/gp/check_compatibility (the giver's grasp where it rests)", "exchange",
             "swap_grasps", "CT_op", build=_giver_grasp, take=lambda t, rep: setattr(t, "pick", rep.configuration),
             deadline=_fixed(CHECK)),
-        Row("swap_grasps", "choose", "(the giver takes the other grasp)", "giver_grasp", "fallback", build=_swap),
+        Row("swap_grasps", "choose", "(the giver takes the other grasp)", "giver_grasp", "fallback",
+            build=_swap_for(human)),
         Row("exchange", "EC_op", "/gp/exchange_configurations", "g_transit", "fallback", "EC_op", build=_exchange,
             take=_exchanges, deadline=_planned(EXCHANGE_BUDGET)),
         Row("g_transit", "PP_op", "/gp/plan_path", "g_approach", "!imap::no_path", "PP_op",
@@ -192,8 +213,26 @@ def hand_over(giver: str = "qarm", receiver: str = "qarm2") -> tuple[Row, ...]:
             take=_path, deadline=_planned(PATH_BUDGET)),
         Row("next_exchange", "choose", "(next exchange configuration)", "g_transfer", "!imap::no_path",
             build=_next_exchange),
-        Row("g_carry", "xarm", f"/xarm{g}/track_path", "r_transit", "!imap::execution_failed", f"xarm{g}",
-            build=_track, deadline=_fixed(TIMING)),
+        Row("g_carry", "xarm", f"/xarm{g}/track_path", "h_receive" if human else "r_transit",
+            "!imap::execution_failed", f"xarm{g}", build=_track, deadline=_fixed(TIMING)),
+        *(to_human(g) if human else to_robot(g, suffix(receiver))),
+        # 2.2: no double grasp, no exchange: pick-and-place (PICK_AND_PLACE's rows from 'placements')
+        Row("fallback", "choose", "(2.2: pick-and-place onto the support nearest the receiver)", "placements",
+            "!imap::no_double_grasp", build=_fallback),
+        # a module lost or late, or an abort: stop both robots (holding it or not: nothing is put back)
+        *(Row(state, "qarm", f"/qarm{g}/stop", f"{state}_2", f"{state}_2", f"stop{g}", build=lambda t: Stop.Request(),
+              deadline=_fixed(HALT)) for state in ("halt", "halt_held")),
+        *(Row(f"{state}_2", "choose", "(the human is not stopped)", "failed", "failed", build=lambda t: (True, ""))
+          if human else
+          Row(f"{state}_2", "qarm", f"/qarm{suffix(receiver)}/stop", "failed", "failed", f"stop{suffix(receiver)}",
+              build=lambda t: Stop.Request(), deadline=_fixed(HALT)) for state in ("halt", "halt_held")),
+    )
+
+
+def to_robot(g: str, r: str) -> tuple[Row, ...]:
+    """The receiver robot (modules suffixed `r`) comes, takes the object, the giver (`g`) lets go; the
+    receiver carries it to its target, if any."""
+    return (
         Row("r_transit", "PP_op", "/gp/plan_path (the receiver to the exchange)", "r_approach", "!imap::no_path",
             "PP_op", build=lambda t: _plan(t, robot=t.receiver, goal=t.exchanges[t.e].receiver, approach=APPROACH),
             take=_path, deadline=_planned(PATH_BUDGET)),
@@ -222,14 +261,20 @@ def hand_over(giver: str = "qarm", receiver: str = "qarm2") -> tuple[Row, ...]:
         Row("r_carry", "xarm", f"/xarm{r}/track_path", "r_open", "!imap::execution_failed", f"xarm{r}",
             build=_track, deadline=_fixed(TIMING)),
         *_let_go("r_", "receiver", r, "done"),
-        # 2.2: no double grasp, no exchange: pick-and-place (PICK_AND_PLACE's rows from 'placements')
-        Row("fallback", "choose", "(2.2: pick-and-place onto the support nearest the receiver)", "placements",
-            "!imap::no_double_grasp", build=_fallback),
-        # a module lost or late, or an abort: stop both robots (holding it or not: nothing is put back)
-        *(Row(state, "qarm", f"/qarm{g}/stop", f"{state}_2", f"{state}_2", f"stop{g}", build=lambda t: Stop.Request(),
-              deadline=_fixed(HALT)) for state in ("halt", "halt_held")),
-        *(Row(f"{state}_2", "qarm", f"/qarm{r}/stop", "failed", "failed", f"stop{r}", build=lambda t: Stop.Request(),
-              deadline=_fixed(HALT)) for state in ("halt", "halt_held")),
+    )
+
+
+def to_human(g: str) -> tuple[Row, ...]:
+    """The giver holds the object at the exchange configuration (the human's hand at IGP_op's
+    human_hand grasp within its reach, in front of its body) until the human takes it (human_node:
+    /human/take, or its take_after), is attached to the human too, then lets go."""
+    return (
+        Row("h_receive", "human", "/human/receive (until the human takes it)", "h_attach", "!imap::not_taken",
+            "receive", build=lambda t: SetObjectPose.Request(id=t.object_id, pose=t.exchanges[t.e].receiver_hand),
+            take=_presented, deadline=_fixed(HUMAN_WAIT)),
+        Row("h_attach", "ObjMod", "/objmod/attach (the human's hand and the giver's)", "g_open", "!imap::world_model",
+            "attach", build=lambda t: Attach.Request(id=t.object_id, robot=HUMAN), deadline=_fixed(WORLD)),
+        *_let_go("g_", "giver", g, "done"),
     )
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 from types import SimpleNamespace
 
 import numpy as np
+from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
@@ -20,7 +21,7 @@ from genom import ETHER, Activity, BadInput, Client, Component, GenomError, Inpu
 from imap_interfaces.msg import GenomState, ImapState, Objects
 from imap_interfaces.srv import (AbortActivity, Attach, CheckCompatibility, Close, Detach, ExchangeConfigurations,
                                  HandOver, Open, PickAndPlace, PlanDoubleGrasp, PlanGraspSet, PlanPath, Regrasp,
-                                 StablePlacements, Stop, TrackPath)
+                                 SetObjectPose, StablePlacements, Stop, TrackPath)
 
 from . import hand_over as ho, stages
 from .pick_and_place import PICK_AND_PLACE, Task as TaskData
@@ -40,7 +41,8 @@ CLIENTS = [Client("SG_op", PlanGraspSet, "/{gp}/plan_grasp_set"),
            Client("IGP_op", PlanDoubleGrasp, "/{gp}/plan_double_grasp"),
            Client("EC_op", ExchangeConfigurations, "/{gp}/exchange_configurations"),
            Client("xarm2", TrackPath, "/{xarm2}/track_path"), Client("close2", Close, "/{fingm2}/close"),
-           Client("open2", Open, "/{fingm2}/open"), Client("stop2", Stop, "/{qarm2}/stop")] \
+           Client("open2", Open, "/{fingm2}/open"), Client("stop2", Stop, "/{qarm2}/stop"),
+           Client("receive", SetObjectPose, "/{human}/receive")] \
     + [Client(f"abort_{m}", AbortActivity, f"/{{{m}}}/abort_activity") for m in MODULES]   # calls given up
 
 
@@ -81,9 +83,11 @@ def check_hand_over(c):
     if giver not in ho.ROBOTS or receiver not in ho.ROBOTS + (ho.HUMAN,) or giver == receiver:
         raise BadInput(f"giver {giver!r}, receiver {receiver!r}: two of {', '.join(ho.ROBOTS)} (or the "
                        f"receiver {ho.HUMAN})")
-    if receiver == ho.HUMAN:
-        raise BadInput("the human receiver is not built yet (issue 13): give a robot")
     p, q = r.target.position, r.target.orientation
+    if receiver == ho.HUMAN and (p.x or p.y or p.z or r.support_id):
+        raise BadInput("the human keeps what it is given: no target or support_id")
+    if receiver == ho.HUMAN and c.read("human_pose") is None:
+        raise GenomError("imap::module_lost", f"nothing heard on /{c.params.human}/pose (is the human module up?)")
     if (p.x or p.y or p.z) and not r.support_id and abs(np.linalg.norm([q.x, q.y, q.z, q.w]) - 1.0) > 1e-3:
         raise BadInput("target orientation is not a unit quaternion")
 
@@ -107,6 +111,9 @@ def step_hand_over(a):
     t, state = a.local.t, a.read("robot2" if a.local.t.receiver == ho.ROBOTS[1] else "robot")
     if state is not None and "base_x" in state.name:
         t.receiver_xy = (state.position[state.name.index("base_x")], state.position[state.name.index("base_y")])
+    human = a.read("human_pose")
+    if t.receiver == ho.HUMAN and human is not None:
+        t.human_pose, t.receiver_xy = human.pose, (human.pose.position.x, human.pose.position.y)
     out = step(a)
     a.rep.fallback = t.fallback
     if t.world and any(o.id == t.object_id for o in t.world.objects):
@@ -155,11 +162,13 @@ def stop(a):
 component = Component(
     name="imap",
     parameters={"gp": "gp", "xarm": "xarm", "fingm": "fingm", "objmod": "objmod", "qarm": "qarm",
-                "xarm2": "xarm2", "fingm2": "fingm2", "qarm2": "qarm2"},   # robot 2 (hand-over)
+                "xarm2": "xarm2", "fingm2": "fingm2", "qarm2": "qarm2",   # robot 2 (hand-over)
+                "human": "human"},                                        # the human receiver
     init=init,
     inputs=[Input("objects", "/{objmod}/poses", Objects), Input("robot", "/{qarm}/state", JointState),
             Input("trajectory", "/{xarm}/trajectory", JointTrajectory),
-            Input("robot2", "/{qarm2}/state", JointState), Input("trajectory2", "/{xarm2}/trajectory", JointTrajectory)]
+            Input("robot2", "/{qarm2}/state", JointState), Input("trajectory2", "/{xarm2}/trajectory", JointTrajectory),
+            Input("human_pose", "/{human}/pose", PoseStamped)]
     + [Input(f"life_{m}", f"/{{{m}}}/genom_state", GenomState) for m in MODULES],   # signs of life
     clients=CLIENTS,
     posters=[Poster("state", ImapState)],
@@ -171,7 +180,8 @@ component = Component(
                  codels={"start": start, "world": world, "step": step, "stop": stop}),
         Activity("hand_over", HandOver, task="supervisor", validate=check_hand_over, interrupts=["pick_and_place"],
                  throws=["unknown_object", "no_double_grasp", "no_placement", "no_grasp", "needs_regrasp", "no_regrasp",
-                         "no_path", "execution_failed", "grasp_failed", "world_model", "module_lost", "timeout"],
+                         "no_path", "execution_failed", "grasp_failed", "world_model", "module_lost", "timeout",
+                         "not_taken"],
                  codels={"start": start_hand_over, "world": world, "step": step_hand_over, "stop": stop}),
     ],
 )

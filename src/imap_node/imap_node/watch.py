@@ -24,7 +24,7 @@ from imap_interfaces.srv import AbortActivity
 LOST_AFTER = 6.0       # s without a module's genom_state
 MOTION_MARGIN = 15.0   # s (wall clock) for the reply once the robot's clock has run the trajectory's duration
 CANCEL_WAIT = 15.0     # s an abandoned call may take to be listed by its module, aborted and end
-MODULES = ("gp", "xarm", "fingm", "objmod", "qarm", "xarm2", "fingm2", "qarm2")   # robot 2: <module>2
+MODULES = ("gp", "xarm", "fingm", "objmod", "qarm", "xarm2", "fingm2", "qarm2", "human")   # robot 2: <module>2
 DRIVES = {"xarm": ("qarm",), "fingm": ("qarm",), "xarm2": ("qarm2",), "fingm2": ("qarm2",)}   # they move a qarm
 
 

@@ -18,6 +18,7 @@ import threading
 from types import SimpleNamespace
 
 import numpy as np
+from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 
 from genom import BadInput, Component, Control, GenomError, Input, Poster, Task
@@ -102,10 +103,14 @@ def _tool_pose(robot, state: JointState) -> np.ndarray:
 
 
 def _robot(c, name: str):
-    """(instance, tool pose or None) of a request's robot ("": the first, parameter qarm)."""
+    """(instance, tool pose or None) of a request's robot ("": the first, parameter qarm), or of the
+    human (parameter human: its hand poster, the hand's grasp frame)."""
     name = name or c.params.qarm
+    if name == c.params.human:
+        hand = c.read("hand")
+        return name, None if hand is None else convert.pose_matrix(hand.pose)
     if name not in c.ids.robots:
-        raise BadInput(f"unknown robot {name!r} (one of {sorted(c.ids.robots)})")
+        raise BadInput(f"unknown robot {name!r} (one of {sorted(c.ids.robots)}, or {c.params.human})")
     robot, poster = c.ids.robots[name]
     state = c.read(poster)
     return name, None if state is None else _tool_pose(robot, state)
@@ -113,7 +118,8 @@ def _robot(c, name: str):
 
 def follow(c) -> None:
     """Permanent codel: attached objects follow their leading robot's tool on each new state of it
-    (and a stale /objmod/objects is written once it has a reader)."""
+    (the human's hand on each new hand poster); a stale /objmod/objects is written once it has a
+    reader."""
     ids, moved = c.ids, []
     if ids.objects_stale and _readers(c, "objects"):
         publish(c)
@@ -125,6 +131,11 @@ def follow(c) -> None:
         with ids.lock:
             if any(ids.world.leader(k) == name for k in ids.world.attached):
                 moved += ids.world.follow(_tool_pose(robot, state), name)
+    hand = c.read("hand")   # the human's hand (the human module's poster)
+    if hand is not None and hand is not ids.last_states.get(c.params.human):
+        ids.last_states[c.params.human] = hand
+        with ids.lock:
+            moved += ids.world.follow(convert.pose_matrix(hand.pose), c.params.human)
     if moved:
         publish(c, moving=True)
 
@@ -239,9 +250,11 @@ component = Component(
     name="objmod",
     parameters={"scene": "", "end_effector": "gripper3", "qarm": "qarm", "follow_period": 0.1,
                 "end_effector2": "gripper3", "qarm2": "qarm2",   # a second robot (hand-over)
+                "human": "human",                                 # the human receiver's module
                 "max_faces": L.Limits.max_faces, "max_file_bytes": L.Limits.max_file_bytes},
     init=init,
-    inputs=[Input("state", "/{qarm}/state", JointState), Input("state2", "/{qarm2}/state", JointState)],
+    inputs=[Input("state", "/{qarm}/state", JointState), Input("state2", "/{qarm2}/state", JointState),
+            Input("hand", "/{human}/hand", PoseStamped)],
     posters=[Poster("objects", Objects), Poster("meshes", Objects), Poster("poses", Objects)],
     tasks=[Task("follow", period=0.1, permanent=follow, period_parameter="follow_period")],
     services=[
