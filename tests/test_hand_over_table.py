@@ -205,6 +205,7 @@ def test_to_the_human_the_giver_holds_it_until_the_human_took_it_then_lets_go():
     igp = next(r for c, r in fake.requests if c == "IGP_op")
     ec = next(r for c, r in fake.requests if c == "EC_op")
     assert igp.second_end_effector == "human_hand" and ec.receiver == "human" and ec.human.position.x == 2.3
+    assert ec.radius == 2.0                                                 # the robot goes to the human
     receive = next(r for c, r in fake.requests if c == "receive")
     assert receive.id == "can"
     attaches = [(c, r.robot) for c, r in fake.requests if c in ("attach", "detach")]

@@ -14,6 +14,7 @@ request `throws`).
 """
 from __future__ import annotations
 
+from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
@@ -34,10 +35,11 @@ def _codels(plan, *fields):
 
 component = Component(
     name="gp",
-    parameters={"qarm": "qarm", "qarm2": "qarm2", "objmod": "objmod"},   # the robots: robots.py
+    parameters={"qarm": "qarm", "qarm2": "qarm2", "objmod": "objmod", "human": "human"},   # robots.py
     init=init,
     inputs=[Input("objects", "/{objmod}/poses", Objects), Input("meshes", "/{objmod}/meshes", Objects),
-            Input("state", "/{qarm}/state", JointState), Input("state2", "/{qarm2}/state", JointState)],
+            Input("state", "/{qarm}/state", JointState), Input("state2", "/{qarm2}/state", JointState),
+            Input("human", "/{human}/pose", PoseStamped)],
     posters=[Poster("grasp", Grasp), Poster("path", JointTrajectory)],
     tasks=[Task("planner")],
     services=[

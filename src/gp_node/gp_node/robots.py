@@ -6,9 +6,11 @@ meshes), so neither robot's plan runs through the other.
 """
 from __future__ import annotations
 
+import numpy as np
+
 from genom import BadInput, convert
 from imap_interfaces.msg import ObjectModel
-from imap_robots import load
+from imap_robots import Human, load
 from imap_robots.bodies import link_obstacles
 
 from .world import WorldObject
@@ -41,8 +43,14 @@ def end_effector(msg) -> str:
 
 
 def others(a, name: str) -> dict[str, WorldObject]:
-    """Every robot but the request's, at its current state, as fixed obstacles {id: WorldObject}."""
+    """Every robot but the request's, at its current state, and the human's body where /human/pose
+    puts it (imap_robots.Human), as fixed obstacles {id: WorldObject}."""
     me, out = named(a, name), {}
+    stand = a.read("human") if hasattr(getattr(a, "params", None), "human") else None
+    if stand is not None:
+        p, q = stand.pose.position, stand.pose.orientation
+        for part, v, f, pose in Human((p.x, p.y, 2 * np.arctan2(q.z, q.w))).body_meshes():
+            out[part] = WorldObject(ObjectModel(id=part, fixed=True, pose=convert.pose_msg(pose)), v, f)
     for instance, inp in instances(a).items():
         msg = a.read(inp)
         if instance == me or msg is None:

@@ -39,6 +39,7 @@ from .pick_and_place import (APPROACH, CHECK, GRASP_BUDGET, HALT, HAND, INTENSIT
 from .stages import Row
 
 HUMAN, HUMAN_HAND = "human", "human_hand"   # the human receiver (human_node) and its hand (thesis 3.7.1)
+HUMAN_RADIUS = 2.0         # m the giver's base may move for an exchange with the human (who stays where it is)
 HUMAN_WAIT = 330.0         # s the human may take to take the object (human_node's patience, 300 s, and a margin)
 EXCHANGE_BUDGET = 30.0     # s of EC_op (it samples two rounds of 1024 object poses at most)
 ROBOTS = ("qarm", "qarm2")  # robot k's instances: qarm, xarm, fingm, then <module>k (README "Two robots")
@@ -81,7 +82,8 @@ def _grasps(t, reply):
 
 def _exchange(t):
     return ExchangeConfigurations.Request(object_id=t.object_id, first=t.first, second=t.second, giver=t.giver,
-                                          receiver=t.receiver, seed=t.seed, human=t.human_pose or Pose())
+                                          receiver=t.receiver, seed=t.seed, human=t.human_pose or Pose(),
+                                          radius=HUMAN_RADIUS if t.receiver == HUMAN else 0.0)
 
 
 def _exchanges(t, reply):

@@ -35,6 +35,19 @@ BODY = (
 )
 
 
+def _mesh(shape) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, faces) of a coal capsule (along z), box or sphere."""
+    import trimesh
+
+    if isinstance(shape, coal.Capsule):
+        m = trimesh.creation.capsule(height=2 * shape.halfLength, radius=shape.radius, count=[8, 8])
+    elif isinstance(shape, coal.Box):
+        m = trimesh.creation.box(2 * np.asarray(shape.halfSide))
+    else:
+        m = trimesh.creation.icosphere(subdivisions=1, radius=shape.radius)
+    return np.asarray(m.vertices), np.asarray(m.faces)
+
+
 def planar_pose(x: float, y: float, theta: float, z: float = 0.0) -> np.ndarray:
     c, s = np.cos(theta), np.sin(theta)
     return np.array([[c, -s, 0, x], [s, c, 0, y], [0, 0, 1, z], [0, 0, 0, 1.0]])
@@ -93,6 +106,11 @@ class Human:
             local[:3, 3] = centre
             out.append((f"{self.name}:{name}", shape(), self.world @ local))
         return out
+
+    def body_meshes(self) -> list:
+        """The standing body as triangle meshes: [(name, vertices, faces, 4x4 world pose)] (the
+        obstacle form of imap_robots.scene and gP's world: capsules, box and sphere tessellated)."""
+        return [(name, *_mesh(shape), pose) for name, shape, pose in self.body()]
 
     def obstacles(self) -> list:
         """The body in imap_robots.scene.Scene's obstacle form (name, coal geometry, None, pose)."""
