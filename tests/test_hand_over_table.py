@@ -235,3 +235,17 @@ def test_the_human_receiver_table_is_closed():
             assert stages.is_terminal(nxt) or nxt in table, (r.state, nxt)
         assert r.client == "" or (r.client in {c.name for c in CLIENTS} and r.deadline is not None), r.state
     assert "/human/receive" in fsm.render("hand_over_human") and "human" in watch.MODULES
+
+
+def test_to_the_human_a_giver_grasp_that_cannot_pick_it_asks_igp_op_for_another_pair():
+    def answer(fake, client, req):
+        if client == "CT_op" and req.seed == 1:
+            fake.requests.append((client, req))
+            return next(c.type for c in CLIENTS if c.name == client).Response(success=False,
+                                                                              exception="gp::incompatible")
+        return _ok(fake, client, req)
+    fake = _to_human(answer)
+    assert _run(fake) == (None, "")
+    assert fake.states[:5] == ["double_grasp", "giver_grasp", "swap_grasps", "double_grasp", "giver_grasp"]
+    seeds = [r.seed for c, r in fake.requests if c == "IGP_op"]
+    assert seeds == [1, 2] and fake.local.t.holders() == ["human"]

@@ -14,6 +14,7 @@ from genom import ETHER, BadInput, GenomError, convert
 from imap_interfaces.msg import ObjectModel as ObjectModelMsg
 from imap_core.friction import DEFAULT_FRICTION
 from imap_robots import fingertip_placement, joint_state, load
+from imap_robots.human_hand import HumanHand
 from imap_robots.scene import Scene
 
 from . import decomposition, inputs, motions, path_planning, placements, regrasp as rg
@@ -180,12 +181,17 @@ def decompose(a):
 
 def plan_double_grasp(a):
     r = a.req
-    model, _, pose = inputs.target(a, inputs.world(a), r.object_id, r.pose)
+    objs = inputs.world(a)
+    model, _, pose = inputs.target(a, objs, r.object_id, r.pose)
     giver = load(r.end_effector or "gripper3")
     receiver = end_effector(r.second_end_effector or giver.end_effector)   # or the human hand (3.7.1)
     mu = r.friction or DEFAULT_FRICTION
+    # to the human the grasps cannot be swapped (a robot cannot take the human hand's): both hands are
+    # planned free of what surrounds the object where it rests, so that the giver's picks it there
+    around = a.ids.world.obstacles(objs) if isinstance(receiver, HumanHand) and r.object_id else ()
     try:
-        first, second, parts, tried, counts = plan_double(giver, receiver, model, pose, friction=mu, seed=r.seed)
+        first, second, parts, tried, counts = plan_double(giver, receiver, model, pose, around, friction=mu,
+                                                          seed=r.seed)
     except decomposition.DecompositionError as e:
         raise decomposition.DecompositionError(e.name, f"decomposing the object: {e.detail}")
     a.rep.pairs_tried, a.rep.counts = tried, counts_msg(counts)

@@ -50,7 +50,8 @@ def run(args) -> int:
         then = f"which puts it on {args.support} near ({args.x}, {args.y})"
     intro = (f"imap demo: qarm hands {args.object} to {args.receiver}, {then} [scene "
              f"{os.path.relpath(scene, root)}, seed {args.seed}, time scale {args.time_scale}]")
-    out = run_task(graph, params, MODULES, RECORDED, args, log, log_path, HandOver, "/imap/hand_over", req, intro)
+    topics = RECORDED + (("/human/pose", "/human/hand") if human else ())
+    out = run_task(graph, params, MODULES, topics, args, log, log_path, HandOver, "/imap/hand_over", req, intro)
     if isinstance(out, int):
         return out
     rep, task = out

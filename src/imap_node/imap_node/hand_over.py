@@ -39,8 +39,10 @@ from .pick_and_place import (APPROACH, CHECK, GRASP_BUDGET, HALT, HAND, INTENSIT
 from .stages import Row
 
 HUMAN, HUMAN_HAND = "human", "human_hand"   # the human receiver (human_node) and its hand (thesis 3.7.1)
-HUMAN_RADIUS = 2.0         # m the giver's base may move for an exchange with the human (who stays where it is)
-HUMAN_WAIT = 330.0         # s the human may take to take the object (human_node's patience, 300 s, and a margin)
+HUMAN_RADIUS = 2.0          # m the giver's base may move for an exchange with the human (who stays where it is)
+HUMAN_GRASP_BUDGET = 150.0  # s of IGP_op to the human (both hands planned free of the object's surroundings)
+REPLANS = 2                 # IGP_op's pairs tried again to the human when the giver's does not pick the object
+HUMAN_WAIT = 330.0          # s the human may take to take the object (human_node's patience, 300 s, and a margin)
 EXCHANGE_BUDGET = 30.0     # s of EC_op (it samples two rounds of 1024 object poses at most)
 ROBOTS = ("qarm", "qarm2")  # robot k's instances: qarm, xarm, fingm, then <module>k (README "Two robots")
 
@@ -65,6 +67,7 @@ class HandTask(Task):
     swapped: bool = False              # the giver took IGP_op's second grasp (the first did not pick it)
     fallback: bool = False             # 2.2: no double grasp or no exchange: pick-and-place instead
     human_pose: Pose | None = None     # where the human receiver stands (/human/pose)
+    replans: int = 0                   # IGP_op's pairs planned again (to the human: _replan)
 
     def holders(self) -> list[str]:
         return list(self.obj().held_by)
@@ -123,10 +126,13 @@ def _presented(t, reply):
     t.target = t.exchanges[t.e].object_pose
 
 
-def _swap_for(human: bool):
-    """_swap, but not to the human hand's grasp: a robot cannot take it."""
-    return (lambda t: (False, "CT_op refused the giver's grasp where the object rests; the other is the human "
-                              "hand's")) if human else _swap
+def _replan(t):
+    """To the human, CT_op refused the giver's grasp where the object rests: the other is the human
+    hand's (a robot cannot take it), so IGP_op plans another pair (the next seed), REPLANS times at most."""
+    if t.replans >= REPLANS:
+        return False, f"CT_op refused the giver's grasp of {REPLANS + 1} pairs where the object rests"
+    t.replans, t.seed = t.replans + 1, t.seed + 1
+    return True, f"IGP_op again (seed {t.seed}): the other grasp is the human hand's"
 
 
 def _may_carry(t):
@@ -191,12 +197,12 @@ def hand_over(giver: str = "qarm", receiver: str = "qarm2") -> tuple[Row, ...]:
         Row("double_grasp", "IGP_op", "/gp/plan_double_grasp", "giver_grasp", "fallback", "IGP_op",
             build=lambda t: PlanDoubleGrasp.Request(object_id=t.object_id, seed=t.seed,
                                                     second_end_effector=HUMAN_HAND if human else ""),
-            take=_grasps, deadline=_planned(GRASP_BUDGET)),
+            take=_grasps, deadline=_planned(HUMAN_GRASP_BUDGET if human else GRASP_BUDGET)),
         Row("giver_grasp", "CT_op", "/gp/check_compatibility (the giver's grasp where it rests)", "exchange",
             "swap_grasps", "CT_op", build=_giver_grasp, take=lambda t, rep: setattr(t, "pick", rep.configuration),
             deadline=_fixed(CHECK)),
-        Row("swap_grasps", "choose", "(the giver takes the other grasp)", "giver_grasp", "fallback",
-            build=_swap_for(human)),
+        Row("swap_grasps", "choose", "(another pair to the human)" if human else "(the giver takes the other grasp)",
+            "double_grasp" if human else "giver_grasp", "fallback", build=_replan if human else _swap),
         Row("exchange", "EC_op", "/gp/exchange_configurations", "g_transit", "fallback", "EC_op", build=_exchange,
             take=_exchanges, deadline=_planned(EXCHANGE_BUDGET)),
         Row("g_transit", "PP_op", "/gp/plan_path", "g_approach", "!imap::no_path", "PP_op",

@@ -35,7 +35,7 @@ BODY = (
 )
 
 
-def _mesh(shape) -> tuple[np.ndarray, np.ndarray]:
+def shape_mesh(shape) -> tuple[np.ndarray, np.ndarray]:
     """(vertices, faces) of a coal capsule (along z), box or sphere."""
     import trimesh
 
@@ -110,7 +110,7 @@ class Human:
     def body_meshes(self) -> list:
         """The standing body as triangle meshes: [(name, vertices, faces, 4x4 world pose)] (the
         obstacle form of imap_robots.scene and gP's world: capsules, box and sphere tessellated)."""
-        return [(name, *_mesh(shape), pose) for name, shape, pose in self.body()]
+        return [(name, *shape_mesh(shape), pose) for name, shape, pose in self.body()]
 
     def obstacles(self) -> list:
         """The body in imap_robots.scene.Scene's obstacle form (name, coal geometry, None, pose)."""

@@ -9,6 +9,7 @@
     /gp/decompose replies             world/decomposition/<k> the components, on the object
     /gp/path                          world/path/{tool,base}  the planned path as line strips
     /imap/state                       imap/state              the supervisor's states (text log)
+    /human/pose, /human/hand          world/human/<part>      the human receiver, its hand (human.py)
 """
 from __future__ import annotations
 
@@ -20,7 +21,7 @@ from genom import convert
 from imap_robots import joint_state
 
 from .. import bagfile
-from . import grasps, robot
+from . import grasps, human, robot
 from .objects import Objects
 
 TIMELINE = "bag_time"
@@ -29,7 +30,7 @@ REQUEST, REPLY = 1, 2         # service_msgs/ServiceEventInfo: REQUEST_RECEIVED,
 FLOOR = 0.01                  # m: the base's path just above the floor
 TOPICS = ("/objmod/objects", "/objmod/poses", "/objmod/meshes", "/qarm/state", "/gp/grasp", "/gp/plan_grasp/_service_event",
           "/gp/plan_grasp_set/_service_event", "/gp/plan_double_grasp/_service_event",
-          "/gp/decompose/_service_event", "/gp/path", "/imap/state")
+          "/gp/decompose/_service_event", "/gp/path", "/imap/state", "/human/pose", "/human/hand")
 PARTS = np.array([[70, 160, 230], [240, 150, 60], [120, 200, 90], [200, 90, 200], [230, 210, 70], [90, 210, 210]])
 
 
@@ -62,6 +63,7 @@ class Converter:
             "/gp/plan_double_grasp/_service_event": lambda e: self.grasp_event(e, "world/grasps/plan_double_grasp"),
             "/gp/decompose/_service_event": self.decomposition,
             "/gp/path": self.path, "/imap/state": self.supervisor,
+            "/human/pose": lambda m: human.log_pose(rec, m), "/human/hand": lambda m: human.log_hand(rec, m),
         }
 
     def run(self, messages) -> None:
