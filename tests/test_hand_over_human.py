@@ -50,7 +50,7 @@ def test_robot_1_hands_the_soup_can_to_the_human_who_takes_it(client):
         # the robot presents it and waits: the human module runs `receive`
         client.latest(GenomState, "/human/genom_state", timeout=TASK_WAIT,
                       where=lambda m: any(a.request == "receive" for a in m.activities) or future.done())
-        assert not future.done(), future.result().detail
+        assert not future.done(), [(c.state, c.exception, c.detail) for c in future.result().calls]
         offered = time.monotonic()
         can = _can(client.latest(Objects, "/objmod/poses", where=lambda m: bool(_can(m).held_by)))
         assert list(can.held_by) == ["qarm"]                       # the robot alone holds it until the take
@@ -65,7 +65,7 @@ def test_robot_1_hands_the_soup_can_to_the_human_who_takes_it(client):
         take = client.call(Close, "/human/take", object_id="soup_can")   # the human takes it
         assert take.success, take.detail
         reply = client.wait(future, 600)
-        assert reply.success, (reply.exception, reply.detail)
+        assert reply.success, (reply.exception, reply.detail, [(c.state, c.exception, c.detail) for c in reply.calls])
         assert not reply.fallback and reply.held_by == "human"
 
         # the robot's hand opened only after the take: the human's receive lasted until it

@@ -245,3 +245,24 @@ def test_the_light_poses_poster_moves_the_mesh_of_the_meshes_poster(tmp_path):
     assert list(t) == [10**9, 2 * 10**9] and np.allclose(np.array(at[-1]).ravel(), (0.5, 0, 0))
     t_mesh, v = timed(rrd["/world/objects/cube", False], "Mesh3D:vertex_positions")
     assert list(t_mesh) == [int(1.1 * 10**9)] and np.allclose(np.array(v[0]).reshape(-1, 3), cube.vertices)
+
+
+def test_the_human_stands_where_its_pose_says_and_its_hand_moves_with_its_poster(tmp_path):
+    from geometry_msgs.msg import PoseStamped
+
+    from imap_robots.human import Human
+
+    stand, rest, reach = PoseStamped(), PoseStamped(), PoseStamped()
+    stand.pose.position.x, stand.pose.position.y, stand.pose.orientation.w = 2.3, 1.0, 1.0
+    rest.pose.position.z = reach.pose.position.z = 1.0
+    rest.pose.orientation.w = reach.pose.orientation.w = 1.0
+    reach.pose.position.x = 1.8
+    typ = "geometry_msgs/msg/PoseStamped"
+    write_bag(tmp_path / "human.mcap", [("/human/pose", typ, stand, 10**9), ("/human/hand", typ, rest, 1.5 * 10**9),
+                                        ("/human/hand", typ, reach, 2 * 10**9)])
+    assert main(["view", str(tmp_path / "human.mcap")]) == 0
+    rrd = read_rrd(tmp_path / "human.rrd")
+    _, torso = timed(rrd["/world/human/torso", False], "Transform3D:translation")
+    assert np.allclose(torso[0], Human((2.3, 1.0, 0.0)).body()[2][2][:3, 3])
+    t, palm = timed(rrd["/world/human/hand/0", False], "Transform3D:translation")   # the palm behind the frame
+    assert list(t) == [1.5 * 10**9, 2 * 10**9] and np.allclose(np.array(palm).reshape(-1, 3)[:, 0], [0.0, 1.8])

@@ -2,9 +2,11 @@
 request /gp/exchange_configurations: a thin adapter from the request to gp_node.exchange.
 
 The giver is a robot instance, the receiver another one or `human` (imap_robots.Human at the
-request's pose, its grasp IGP_op's human_hand one: the hand's fingers at it are checked too). The grasps are IGP_op's pair, planned where the object is now (world frames; their
-`configuration` holds the finger joints at the grasp). The world's other objects are the obstacles;
-each robot is checked against the other by the sampler itself. The valid configurations are kept
+request's pose, its grasp IGP_op's human_hand one: the hand's fingers at it are checked too). The
+grasps are IGP_op's pair, planned where the object is now (world frames; their `configuration`
+holds the finger joints at the grasp). The world's other objects, and a robot neither giving nor
+receiving where it stands, are the obstacles; each robot is checked against the other by the
+sampler itself. The valid configurations are kept
 per scene (an ExchangeRoadmap in gP's internal data) for the next request.
 """
 from __future__ import annotations
@@ -87,7 +89,8 @@ def exchange_configurations(a):
     else:
         receiver = _side(a, r.receiver or a.params.qarm2, r.second, held.pose)
     roadmap = a.ids.__dict__.setdefault("exchanges", ExchangeRoadmap())
-    ex = sample(model.mesh, giver, receiver, [o.obstacle() for o in objs.values()], radius=r.radius or RADIUS,
+    obstacles = [o.obstacle() for o in objs.values()] + _bystanders(a)
+    ex = sample(model.mesh, giver, receiver, obstacles, radius=r.radius or RADIUS,
                 keep=r.keep or KEEP, seed=r.seed, roadmap=roadmap)
     a.rep.counts = _counts_msg(ex.counts)
     if not ex.configurations:
@@ -95,6 +98,14 @@ def exchange_configurations(a):
     a.rep.configurations = [_configuration_msg(giver, receiver, c) for c in ex.configurations]
     a.rep.detail = ex.counts.summary()
     return ETHER
+
+
+def _bystanders(a) -> list:
+    """The robots neither giving nor receiving, where their states put them, as obstacles (the
+    receiver and the human are the sampler's own business)."""
+    r = a.req
+    mine = (HUMAN, r.giver or a.params.qarm, r.receiver or a.params.qarm2)
+    return [o.obstacle() for k, o in robots.others(a, r.giver).items() if k.split(":")[0] not in mine]
 
 
 def _hand_values(grasp):

@@ -30,17 +30,21 @@ def _primitive(kind: str, size: tuple) -> tuple[np.ndarray, np.ndarray]:
     else:   # circumscribed: every facet plane at least the radius from the centre
         m = trimesh.creation.icosphere(subdivisions=1)
         m.vertices *= size[0] / np.einsum("fi,fi->f", m.triangles_center, m.face_normals).min()
+        if kind == "capsule":   # the hull of the two end spheres
+            m = trimesh.convex.convex_hull(np.concatenate([m.vertices + (0, 0, size[1]), m.vertices - (0, 0, size[1])]))
     return np.asarray(m.vertices, float), np.asarray(m.faces, np.int64)
 
 
 def shape_mesh(geometry) -> tuple[np.ndarray, np.ndarray]:
-    """The mesh of one coal primitive (Box, Cylinder, Sphere)."""
+    """The mesh of one coal primitive (Box, Cylinder, Sphere, Capsule: the human's, human.py)."""
     if isinstance(geometry, coal.Box):
         return _primitive("box", tuple(np.asarray(geometry.halfSide, float)))
     if isinstance(geometry, coal.Cylinder):
         return _primitive("cylinder", (float(geometry.radius), float(geometry.halfLength)))
     if isinstance(geometry, coal.Sphere):
         return _primitive("sphere", (float(geometry.radius),))
+    if isinstance(geometry, coal.Capsule):
+        return _primitive("capsule", (float(geometry.radius), float(geometry.halfLength)))
     raise TypeError(f"no mesh for a {type(geometry).__name__}")
 
 

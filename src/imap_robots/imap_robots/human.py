@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import coal
 import numpy as np
 
+from .bodies import shape_mesh
 from .human_hand import PALM, PALM_OFFSET, HumanHand
 
 # body frame: x forward, y to the left, z up, origin on the floor between the feet (m)
@@ -33,19 +34,6 @@ BODY = (
     ("head", lambda: coal.Sphere(0.11), (0.0, 0.0, 1.63)),
     ("left_arm", lambda: coal.Capsule(ARM_RADIUS, 0.55), (0.0, 0.24, 1.12)),
 )
-
-
-def shape_mesh(shape) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices, faces) of a coal capsule (along z), box or sphere."""
-    import trimesh
-
-    if isinstance(shape, coal.Capsule):
-        m = trimesh.creation.capsule(height=2 * shape.halfLength, radius=shape.radius, count=[8, 8])
-    elif isinstance(shape, coal.Box):
-        m = trimesh.creation.box(2 * np.asarray(shape.halfSide))
-    else:
-        m = trimesh.creation.icosphere(subdivisions=1, radius=shape.radius)
-    return np.asarray(m.vertices), np.asarray(m.faces)
 
 
 def planar_pose(x: float, y: float, theta: float, z: float = 0.0) -> np.ndarray:

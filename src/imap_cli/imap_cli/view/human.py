@@ -6,7 +6,8 @@ import numpy as np
 import rerun as rr
 
 from genom import convert
-from imap_robots.human import Human, shape_mesh
+from imap_robots.bodies import shape_mesh
+from imap_robots.human import Human
 from imap_robots.human_hand import HumanHand
 
 COLOUR = (230, 190, 160)
