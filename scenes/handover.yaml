@@ -10,7 +10,8 @@ robots:
     end_effector: gripper3
     base: [1.3, 1.5, 3.1416]      # between the two tables, facing -x (the kitchen side)
 human:
-  pose: [2.3, 1.0, 3.1416]        # standing east of the living-room table's corner, facing -x
+  pose: [0.7, -1.3, 1.5708]       # standing south of the living-room table's near corner, facing +y
+                                  # (the robot); robot 2 and the kitchen side stay clear
 
 fixed:
   - id: living_table             # 1.4 m ahead of the robot

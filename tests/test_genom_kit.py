@@ -363,7 +363,7 @@ def test_a_nan_deep_in_a_16k_face_mesh_is_found():
 
 
 MODULES = {"gp": "gp_node", "imap": "imap_node", "objmod": "objmod_node", "qarm": "qarm_sim_node",
-           "xarm": "xarm_node", "fingm": "fingm_node"}
+           "xarm": "xarm_node", "fingm": "fingm_node", "human": "human_node"}
 
 
 @pytest.mark.parametrize("name", sorted(MODULES))

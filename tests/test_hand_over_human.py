@@ -17,11 +17,17 @@ from helpers import Graph
 from imap_core.poses import quaternion_angle
 from imap_robots import human_hand as H
 from imap_robots.human import FRONT, Human
+from imap_robots.start import human_start
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 pytestmark = pytest.mark.timeout(2400)   # a graph of 10 processes and a whole task on a loaded machine
 UP_WAIT = 300.0
 TASK_WAIT = 1500.0   # s until the robot presents the can (planning and two motions, 2 loaded cores)
+
+
+def _calls(reply) -> str:
+    return "\n".join([f"{reply.exception}: {reply.detail}"] + [f"{c.state} {c.flag} {c.exception} {c.detail}"
+                                                              for c in reply.calls])
 
 
 def _can(objects):
@@ -36,7 +42,7 @@ def test_robot_1_hands_the_soup_can_to_the_human_who_takes_it(client):
                "-p", "qarm2.time_scale:=4.0", timeout=UP_WAIT):
         stand = client.latest(PoseStamped, "/human/pose", timeout=UP_WAIT).pose
         human = Human((stand.position.x, stand.position.y, 2 * math.atan2(stand.orientation.z, stand.orientation.w)))
-        assert np.allclose(human.pose, (2.3, 1.0, 3.1416), atol=1e-3)      # scenes/handover.yaml's human
+        assert np.allclose(human.pose, human_start(os.path.join(ROOT, "scenes", "handover.yaml")), atol=1e-3)
         # bad input, and nothing offered yet: refused, nothing changes
         early = client.call(Close, "/human/take", object_id="soup_can")
         assert not early.success and early.exception == "human::nothing_offered"
@@ -50,7 +56,7 @@ def test_robot_1_hands_the_soup_can_to_the_human_who_takes_it(client):
         # the robot presents it and waits: the human module runs `receive`
         client.latest(GenomState, "/human/genom_state", timeout=TASK_WAIT,
                       where=lambda m: any(a.request == "receive" for a in m.activities) or future.done())
-        assert not future.done(), [(c.state, c.exception, c.detail) for c in future.result().calls]
+        assert not future.done(), _calls(future.result())
         offered = time.monotonic()
         can = _can(client.latest(Objects, "/objmod/poses", where=lambda m: bool(_can(m).held_by)))
         assert list(can.held_by) == ["qarm"]                       # the robot alone holds it until the take
@@ -65,7 +71,7 @@ def test_robot_1_hands_the_soup_can_to_the_human_who_takes_it(client):
         take = client.call(Close, "/human/take", object_id="soup_can")   # the human takes it
         assert take.success, take.detail
         reply = client.wait(future, 600)
-        assert reply.success, (reply.exception, reply.detail, [(c.state, c.exception, c.detail) for c in reply.calls])
+        assert reply.success, _calls(reply)
         assert not reply.fallback and reply.held_by == "human"
 
         # the robot's hand opened only after the take: the human's receive lasted until it

@@ -101,10 +101,10 @@ def exchange_configurations(a):
 
 
 def _bystanders(a) -> list:
-    """The robots neither giving nor receiving, where their states put them, as obstacles (the
-    receiver and the human are the sampler's own business)."""
+    """The robots neither giving nor receiving, and the human's body (/human/pose) but when it
+    receives, where they stand, as obstacles (the receiver is the sampler's own business)."""
     r = a.req
-    mine = (HUMAN, r.giver or a.params.qarm, r.receiver or a.params.qarm2)
+    mine = (r.giver or a.params.qarm, r.receiver or a.params.qarm2)
     return [o.obstacle() for k, o in robots.others(a, r.giver).items() if k.split(":")[0] not in mine]
 
 
