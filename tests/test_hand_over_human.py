@@ -93,3 +93,22 @@ def test_robot_1_hands_the_soup_can_to_the_human_who_takes_it(client):
         angle = quaternion_angle(convert.quaternion(reply.final_pose), convert.quaternion(reply.target_pose))
         assert d <= 0.01 and angle <= math.radians(5), (d, angle)
         assert np.allclose(convert.pose_matrix(final.pose), convert.pose_matrix(reply.final_pose), atol=1e-3)
+
+
+def test_the_committed_run_shows_the_offer_the_take_and_the_robot_letting_go_after_it():
+    """bags/hand_over_human.mcap (`imap demo --task hand_over --receiver human`, its human taking
+    after take_after): the human's receive replied before the robot's fingers opened; the hand moved
+    from its rest to the grasp; the can held by qarm, then both, then the human alone."""
+    from imap_cli import bagfile
+
+    topics = ("/human/receive/_service_event", "/fingm/open/_service_event", "/objmod/poses", "/human/hand")
+    seen = {t: [] for t in topics}
+    for topic, t, msg in bagfile.read(os.path.join(ROOT, "bags", "hand_over_human.mcap"), topics):
+        seen[topic].append((t, msg))
+    replied = [t for t, e in seen["/human/receive/_service_event"] if e.info.event_type == 2 and e.response[0].success]
+    opened = [t for t, e in seen["/fingm/open/_service_event"] if e.info.event_type == 1]
+    assert len(replied) == 1 and opened and replied[0] < min(opened)
+    hands = np.array([[m.pose.position.x, m.pose.position.y, m.pose.position.z] for _, m in seen["/human/hand"]])
+    assert len(hands) > 2 and np.linalg.norm(hands[-1] - hands[0]) > 0.2
+    holds = [tuple(o.held_by) for _, m in seen["/objmod/poses"] for o in m.objects if o.id == "soup_can"]
+    assert holds.index(("qarm",)) < holds.index(("qarm", "human")) < holds.index(("human",)) and holds[-1] == ("human",)
