@@ -60,6 +60,12 @@ def _ok(fake, client, req):
     return reply
 
 
+def _refused(fake, client, req, exception):
+    """`client`'s reply failing with `exception` (the request recorded as sent)."""
+    fake.requests.append((client, req))
+    return next(c.type for c in CLIENTS if c.name == client).Response(success=False, exception=exception)
+
+
 def _to_human(answer=_ok):
     fake = HandFake(answer, receiver="human", support_id="")
     fake.local.t.human_pose = _pose(2.3, 1.0, 0.0)
@@ -92,9 +98,7 @@ def test_robot_to_robot_runs_each_robot_s_rows_on_its_own_modules_and_the_giver_
 def test_a_grasp_that_cannot_pick_it_where_it_rests_goes_to_the_receiver():
     def answer(fake, client, req):
         if client == "CT_op" and req.grasp.quality == 1.0 and req.robot == "qarm":
-            fake.requests.append((client, req))
-            return next(c.type for c in CLIENTS if c.name == client).Response(success=False,
-                                                                              exception="gp::incompatible")
+            return _refused(fake, client, req, "gp::incompatible")
         return _ok(fake, client, req)
     fake = HandFake(answer)
     assert _run(fake) == (None, "")
@@ -217,9 +221,7 @@ def test_to_the_human_the_giver_holds_it_until_the_human_took_it_then_lets_go():
 def test_not_taken_by_the_human_ends_with_the_giver_holding_it():
     def answer(fake, client, req):
         if client == "receive":
-            fake.requests.append((client, req))
-            return next(c.type for c in CLIENTS if c.name == client).Response(success=False,
-                                                                              exception="human::not_taken")
+            return _refused(fake, client, req, "human::not_taken")
         return _ok(fake, client, req)
     fake = _to_human(answer)
     name, detail = _run(fake)
@@ -240,9 +242,7 @@ def test_the_human_receiver_table_is_closed():
 def test_to_the_human_a_giver_grasp_that_cannot_pick_it_asks_igp_op_for_another_pair():
     def answer(fake, client, req):
         if client == "CT_op" and req.seed == 1:
-            fake.requests.append((client, req))
-            return next(c.type for c in CLIENTS if c.name == client).Response(success=False,
-                                                                              exception="gp::incompatible")
+            return _refused(fake, client, req, "gp::incompatible")
         return _ok(fake, client, req)
     fake = _to_human(answer)
     assert _run(fake) == (None, "")

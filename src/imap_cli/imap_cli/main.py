@@ -71,7 +71,7 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--seed", type=int, default=1)
     d.add_argument("--time-scale", type=float, default=4.0, help="simulated robot time per wall second")
     d.add_argument("--follow-period", type=float, default=0.25, help="s between ObjMod's updates of a held object")
-    d.add_argument("--bag", default=None, help="default bags/<task>.mcap")
+    d.add_argument("--bag", default=None, help="default bags/<task>.mcap (to the human: bags/hand_over_human.mcap)")
     d.add_argument("--task", choices=("pick_and_place", "hand_over"), default="pick_and_place",
                    help="hand_over: robot 1 hands the object to robot 2 (graphs/handover.yaml)")
     d.add_argument("--receiver", default="qarm2", help="hand_over: the receiving robot instance, or human "
@@ -105,7 +105,8 @@ def main(argv=None) -> int:
     elif args.verb == "up":
         from .up import run
     elif args.verb == "demo":
-        args.bag = args.bag or f"bags/{args.task}.mcap"
+        human = args.task == "hand_over" and args.receiver == "human"
+        args.bag = args.bag or f"bags/{args.task}{'_human' if human else ''}.mcap"
         args.timeout = args.timeout or (600.0 if args.task == "hand_over" else 180.0)
         if args.task == "hand_over":
             from .demo_hand_over import run
