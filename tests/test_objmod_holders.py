@@ -108,7 +108,8 @@ def test_objmod_s_requests_name_the_robot_and_its_poster_says_who_holds_it():
     ids = SimpleNamespace(world=world, cache=MessageCache(), lock=threading.Lock(), last_states={},
                           mesh_keys=None, objects_stale=False, robots={"qarm": (robot, "state"), "qarm2": (robot, "state2")})
     posters = {}
-    c = SimpleNamespace(ids=ids, params=SimpleNamespace(qarm="qarm"), inputs={"state": state(0.0), "state2": state(2.0)},
+    c = SimpleNamespace(ids=ids, params=SimpleNamespace(qarm="qarm", human="human"),
+                        inputs={"state": state(0.0), "state2": state(2.0)},
                         module=SimpleNamespace(node=SimpleNamespace(get_clock=Clock, count_subscribers=lambda topic: 1,
                                                                  get_fully_qualified_name=lambda: "/objmod")),
                         write=lambda name, msg: posters.__setitem__(name, msg))
@@ -133,4 +134,17 @@ def test_objmod_s_requests_name_the_robot_and_its_poster_says_who_holds_it():
     c.inputs["state"] = state(0.7)                   # robot 1 no longer holds it
     objmod.follow(c)
     assert abs(next(o for o in posters["objects"].objects if o.id == "can").pose.position.x - 1.5) < 1e-6
+    # the human (its module's hand poster): no hand heard yet, then it takes it and the can follows its hand
+    with pytest.raises(ObjmodError) as e:
+        call(objmod.attach, Attach.Request(id="can", robot="human"))
+    assert e.value.name == "objmod::no_robot_state"
+    from geometry_msgs.msg import PoseStamped
+
+    hand = PoseStamped(pose=convert.pose_msg(_at(1.5, 0.0, 0.9)))
+    c.inputs["hand"] = hand
+    assert call(objmod.attach, Attach.Request(id="can", robot="human")).held_by == ["qarm2", "human"]
+    assert call(objmod.detach, Detach.Request(id="can", robot="qarm2")).held_by == ["human"]
+    c.inputs["hand"] = PoseStamped(pose=convert.pose_msg(_at(1.5, 0.3, 0.9)))   # the hand moves 0.3 m along y
+    objmod.follow(c)
+    assert abs(next(o for o in posters["objects"].objects if o.id == "can").pose.position.y - 0.3) < 1e-6
     assert call(objmod.detach, Detach.Request(id="can")).held_by == []
