@@ -356,3 +356,37 @@ def test_a_transfer_along_the_tool_is_lowered_to_the_approach_start_first(robot)
     assert np.linalg.norm(last - tool[:3, 3]) < 0.02                # the straight motion in ends at the goal
     heights = [robot.frame_pose(g, "tool")[2, 3] for g in goal_ends]
     assert heights[0] > heights[len(heights) // 3] - 1e-9            # down first, then along the tool
+
+
+def test_translation_lines_are_tool_line_to_offset_configuration_in_one_batch(robot):
+    """SG_op's reach lines and PP_op's straight ends (tool_line.translation_lines): the configurations
+    tool_line gives from q to offset_configuration's end, the tool translated with its orientation kept
+    (forward kinematics of every waypoint), None exactly where those are None."""
+    from imap_robots.tool_line import tool_line, translation_lines
+
+    rng = np.random.default_rng(3)
+    agreed = lines = 0
+    for _ in range(60):
+        q = robot.neutral()
+        q[robot.arm_idx] = rng.uniform(-1.5, 1.5, 6) * (1, 1, 1, 2, 1, 2)
+        offsets = [rng.normal(size=3) * 0.04, (0.0, 0.0, 0.05), -0.08 * robot.frame_pose(q)[:3, 2]]
+        got = translation_lines(robot, q, offsets)
+        tool = robot.frame_pose(q)
+        for d, line in zip(offsets, got):
+            end = offset_configuration(robot, q, d)
+            want = None if end is None else tool_line(robot, q, end)
+            assert (line is None) == (want is None), (q, d)
+            if line is None:
+                continue
+            lines += 1
+            np.testing.assert_allclose(line[0], q)
+            np.testing.assert_allclose(line[-1], end, atol=1e-9)
+            assert np.abs(np.diff(line[:, robot.arm_idx], axis=0)).max() <= 0.25
+            for k, w in enumerate(line):
+                t = robot.frame_pose(w)
+                np.testing.assert_allclose(t[:3, 3], tool[:3, 3] + k / (len(line) - 1) * np.asarray(d), atol=1e-6)
+                np.testing.assert_allclose(t[:3, :3], tool[:3, :3], atol=1e-6)
+            if len(line) == len(want):     # (tool_line counts its steps from the two tools' distance: +-1)
+                agreed += 1
+                np.testing.assert_allclose(line, want, atol=1e-6)
+    assert lines >= 60 and agreed >= lines // 3, (agreed, lines)

@@ -110,3 +110,62 @@ def test_an_object_no_two_hands_can_hold_falls_back_to_pick_and_place_near_the_r
         assert 1.55 < p.y < 2.45 and abs(p.x) < 0.45 and not reply.held_by
         bad = client.call(HandOver, "/imap/hand_over", timeout=30, object_id="dice", giver="qarm", receiver="qarm")
         assert not bad.success and bad.exception == "genom::bad_input"
+
+
+def test_an_abort_during_the_exchange_stops_both_robots_and_says_who_holds_the_object(client):
+    """Abort while the receiver comes for the object the giver holds at the exchange configuration
+    (Fig. 2.6): the reply is genom::interrupted, both robots are halted (both stop rows called) and
+    come to rest short of the receiver's path end, and ObjMod still has the giver holding the can."""
+    import time
+
+    from imap_interfaces.msg import GenomState, ImapState, Objects
+    from imap_interfaces.srv import AbortActivity, HandOver
+    from sensor_msgs.msg import JointState
+    from trajectory_msgs.msg import JointTrajectory
+
+    from helpers import LATCHED
+
+    # the receiver at the real pace, so that its approach lasts; the giver fast to get there
+    with Graph(os.path.join(ROOT, "graphs", "handover.yaml"), "--timeout", str(UP_WAIT), "-p", "qarm.time_scale:=4.0",
+               "-p", "qarm2.time_scale:=1.0", timeout=UP_WAIT):
+        states = []
+        with client.lock:
+            sub = client.node.create_subscription(ImapState, "/imap/state", lambda m: states.append(m.state), LATCHED)
+        try:
+            task = client.call_async(HandOver, "/imap/hand_over", object_id="soup_can", giver="qarm",
+                                     receiver="qarm2", seed=1)
+            deadline = time.monotonic() + 900
+            while "r_approach" not in states and not task.done() and time.monotonic() < deadline:
+                time.sleep(0.01)
+            assert "r_approach" in states, (states, task.done() and task.result())
+            path = client.latest(JointTrajectory, "/xarm2/trajectory", timeout=60,   # the receiver's motion begun
+                                 where=lambda m: len(m.points) > 1)
+            aid = client.latest(GenomState, "/imap/genom_state", timeout=30,
+                                where=lambda m: any(a.request == "hand_over" for a in m.activities)).activities[0].id
+            assert client.call(AbortActivity, "/imap/abort_activity", id=aid).success
+            reply = client.wait(task, 120)
+        finally:
+            with client.lock:
+                client.node.destroy_subscription(sub)
+        assert not reply.success and reply.exception == "genom::interrupted", (reply.exception, reply.detail)
+        assert client.latest(ImapState, "/imap/state", timeout=30).state == "aborted"
+        stops = [c for c in reply.calls if c.state.startswith("halt")]
+        assert [c.name for c in stops] == ["qarm", "qarm"] and all(c.flag for c in stops), [
+            (c.state, c.name, c.flag, c.exception) for c in reply.calls]
+        assert {c.request for c in stops} == {"/qarm/stop", "/qarm2/stop"}
+        # both robots at rest (qarm decelerates within its limits), the receiver short of its path's end
+        for robot in ("qarm", "qarm2"):
+            deadline, before = time.monotonic() + 30, None
+            while True:
+                q = np.array(client.latest(JointState, f"/{robot}/state", timeout=30).position)
+                if before is not None and np.abs(q - before).max() < 1e-6:
+                    break
+                assert time.monotonic() < deadline, f"{robot} still moves after the abort"
+                before = q
+                time.sleep(0.5)
+        rest = client.latest(JointState, "/qarm2/state", timeout=30)
+        end = dict(zip(path.joint_names, path.points[-1].positions))
+        at = dict(zip(rest.name, rest.position))
+        assert max(abs(at[n] - v) for n, v in end.items()) > 1e-3, "the receiver ran its whole approach"
+        can = next(o for o in client.latest(Objects, "/objmod/poses", timeout=30).objects if o.id == "soup_can")
+        assert list(can.held_by) == ["qarm"], can.held_by     # the receiver never closed on it

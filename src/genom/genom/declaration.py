@@ -62,11 +62,14 @@ class Poster:
 class Input:
     """An input port: another module's poster (absolute topic) read by this one; last value kept.
 
-    `{parameter}` in the topic is replaced by that module parameter (e.g. "/{qarm}/state")."""
+    `{parameter}` in the topic is replaced by that module parameter (e.g. "/{qarm}/state").
+    `at_start`: its module writes it as it starts (a robot's state, ObjMod's world), so a codel's read
+    of it, while its publisher exists and no value has arrived yet, waits for the first (module.py)."""
 
     name: str
     topic: str
     type: type
+    at_start: bool = False
 
 
 @dataclass(frozen=True)

@@ -109,7 +109,7 @@ component = Component(
     name="demo",
     init=init,
     posters=[Poster("value", Float64)],
-    inputs=[Input("value", "/{watched}/value", Float64)],
+    inputs=[Input("value", "/{watched}/value", Float64, at_start=True)],
     clients=[Client("peer_wait", Wait, "/{peer}/wait")],
     parameters={"peer": "demo_peer", "watched": "demo"},
     tasks=[Task("main", period=0.01), Task("slow", period=0.05), Task("work")],

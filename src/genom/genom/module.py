@@ -47,7 +47,7 @@ POSTER_QOS = QoSProfile(
 )
 WATCHDOG_PERIOD = 0.05  # s between the control task's checks of stopping activities and calls
 SWITCH_INTERVAL = 0.001  # s: a codel computing in Python hands the GIL to the executor this often
-INPUT_WAIT = 10.0  # s a codel's read waits for the latched value of a poster that exists but has not arrived
+INPUT_WAIT = 10.0  # s a codel's read of an `at_start` input waits for a published poster's first value
 
 
 class Module(Builtins, Requests):
@@ -72,7 +72,7 @@ class Module(Builtins, Requests):
         self._activities: dict[int, RunningActivity] = {}
         self._inputs: dict[str, object] = {}
         self._input_topics = {inp.name: inp.topic.format(**vars(self.params)) for inp in component.inputs}
-        self._arrived = {inp.name: threading.Event() for inp in component.inputs}
+        self._arrived = {inp.name: threading.Event() for inp in component.inputs if inp.at_start}
         self._dirty = True
         self.killed = threading.Event()
         self.ids = SimpleNamespace()
@@ -119,13 +119,15 @@ class Module(Builtins, Requests):
         self._posters[poster].publish(msg)
 
     def read(self, name: str):
-        """Last value received on input port `name` (None before the first). A codel's read of a
-        poster that is published but whose latched value has not arrived yet (discovery after start-up)
-        waits for it, up to INPUT_WAIT s: a request is never served from a missing state the graph has."""
+        """Last value received on input port `name` (None before the first). A codel's read of an
+        `at_start` input that is published but whose latched value has not arrived yet (discovery after
+        start-up) waits for it, up to INPUT_WAIT s: a request is never served as if the graph had no
+        robot state when it has one. The executor's reads never wait."""
         msg = self._inputs.get(name)
-        if (msg is None and isinstance(threading.current_thread(), TaskThread)
+        if (msg is None and name in self._arrived and isinstance(threading.current_thread(), TaskThread)
                 and self.node.count_publishers(self._input_topics[name]) > 0):
-            self._arrived[name].wait(INPUT_WAIT)
+            if not self._arrived[name].wait(INPUT_WAIT):
+                self._arrived[name].set()   # waited once: a poster that never comes is not waited for again
             msg = self._inputs.get(name)
         return msg
 
@@ -136,7 +138,8 @@ class Module(Builtins, Requests):
     def _input_cb(self, name):
         def cb(msg):
             self._inputs[name] = msg
-            self._arrived[name].set()
+            if name in self._arrived:
+                self._arrived[name].set()
         return cb
 
     def shutdown(self):

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 from imap_robots import params as P
-from imap_robots.tool_line import offset_configuration, tool_line
+from imap_robots.tool_line import translation_lines
 
 from .path_planning import PathError, plan_with_ends
 
@@ -28,8 +28,7 @@ def preshape(robot, fingers):
 
 def line_from(robot, q, offset):
     """Configurations from q (first) moving the tool by `offset` (world) in a straight line, or None."""
-    end = offset_configuration(robot, q, offset)
-    return None if end is None else tool_line(robot, q, end)
+    return translation_lines(robot, q, [offset])[0]
 
 
 def approach_ends(robot, start, goal, distance):

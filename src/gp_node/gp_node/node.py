@@ -37,9 +37,11 @@ component = Component(
     name="gp",
     parameters={"qarm": "qarm", "qarm2": "qarm2", "objmod": "objmod", "human": "human"},   # robots.py
     init=init,
-    inputs=[Input("objects", "/{objmod}/poses", Objects), Input("meshes", "/{objmod}/meshes", Objects),
-            Input("state", "/{qarm}/state", JointState), Input("state2", "/{qarm2}/state", JointState),
-            Input("human", "/{human}/pose", PoseStamped)],
+    inputs=[Input("objects", "/{objmod}/poses", Objects, at_start=True),
+            Input("meshes", "/{objmod}/meshes", Objects, at_start=True),
+            Input("state", "/{qarm}/state", JointState, at_start=True),
+            Input("state2", "/{qarm2}/state", JointState, at_start=True),
+            Input("human", "/{human}/pose", PoseStamped, at_start=True)],
     posters=[Poster("grasp", Grasp), Poster("path", JointTrajectory)],
     tasks=[Task("planner")],
     services=[

@@ -13,6 +13,7 @@ import numpy as np
 
 from imap_robots import collision
 from imap_robots import params as P
+from imap_robots.tool_line import translation_lines
 
 OPEN_MARGIN = {"gripper3": 0.003, "barrett": np.radians(3)}  # fingers opened for the hand-object check
 REACH_ZONE = (0.35, 0.95)    # m, horizontal distance arm base - mass centre (PA10 workspace)
@@ -161,12 +162,10 @@ def reach_with_fingers(robot, scene, tool_world: np.ndarray, finger_q: np.ndarra
     """As `reach`, the fingers given as joint values. The PA10's analytic IK is solved for every
     base placement at once; the solutions are then checked (joint limits, collision) in the order
     of the placements. `lines`: tool offsets (world, (3,)) the arm must also move the tool by in a
-    straight line from there, the base still (motions.line_from: the pre-grasp approach, the lift):
+    straight line from there, the base still (tool_line.translation_lines: the approach, the lift):
     a long hand reaching down to a table leaves the arm little room; `accept`(q, data): any further
     test (CT_op: the lowering onto the target clear)."""
     from imap_robots import pa10_ik
-
-    from .motions import line_from
 
     seed_arm = robot.neutral()[robot.arm_idx] if seed_arm is None else seed_arm
     to_arm = arm_frames(robot, base_poses) if to_arm is None else to_arm
@@ -176,8 +175,8 @@ def reach_with_fingers(robot, scene, tool_world: np.ndarray, finger_q: np.ndarra
     q[robot.finger_idx] = finger_q
     for k in np.flatnonzero(~np.isnan(arms).any(1)):
         q[robot.base_idx], q[robot.arm_idx] = base_poses[k], arms[k]
-        if robot.within_limits(q)[0] and scene.free(q, data) and all(line_from(robot, q, d) is not None
-                                                                      for d in lines) \
+        if robot.within_limits(q)[0] and scene.free(q, data) and all(
+                line is not None for line in (translation_lines(robot, q, lines) if len(lines) else ())) \
                 and (accept is None or accept(q.copy(), data)):
             return q.copy()
     return None

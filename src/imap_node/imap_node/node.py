@@ -165,10 +165,12 @@ component = Component(
                 "xarm2": "xarm2", "fingm2": "fingm2", "qarm2": "qarm2",   # robot 2 (hand-over)
                 "human": "human"},                                        # the human receiver
     init=init,
-    inputs=[Input("objects", "/{objmod}/poses", Objects), Input("robot", "/{qarm}/state", JointState),
+    inputs=[Input("objects", "/{objmod}/poses", Objects, at_start=True),
+            Input("robot", "/{qarm}/state", JointState, at_start=True),
             Input("trajectory", "/{xarm}/trajectory", JointTrajectory),
-            Input("robot2", "/{qarm2}/state", JointState), Input("trajectory2", "/{xarm2}/trajectory", JointTrajectory),
-            Input("human_pose", "/{human}/pose", PoseStamped)]
+            Input("robot2", "/{qarm2}/state", JointState, at_start=True),
+            Input("trajectory2", "/{xarm2}/trajectory", JointTrajectory),
+            Input("human_pose", "/{human}/pose", PoseStamped, at_start=True)]
     + [Input(f"life_{m}", f"/{{{m}}}/genom_state", GenomState) for m in MODULES],   # signs of life
     clients=CLIENTS,
     posters=[Poster("state", ImapState)],

@@ -6,6 +6,7 @@ Configurations are arrays in `robot.names` order: base_x, base_y, base_theta, j1
 """
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -75,6 +76,14 @@ class Robot:
     def data(self) -> RobotData:
         return RobotData(self.model.createData(), pin.GeometryData(self.geom))
 
+    def scratch(self) -> RobotData:
+        """The calling thread's own data, made once (pinocchio's rule: describe once, scratch data per
+        query): for the queries given no data (a new one costs ~0.6 ms, more than a kinematics query)."""
+        local = self.__dict__.setdefault("_threads", threading.local())
+        if not hasattr(local, "data"):
+            local.data = self.data()
+        return local.data
+
     def neutral(self) -> np.ndarray:
         """Arm folded, tool ahead of the base and pointing down, fingers open, base at the origin."""
         q = np.zeros(self.model.nq)
@@ -100,7 +109,7 @@ class Robot:
         return np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
 
     def frame_pose(self, q, frame: str | int = "tool", data: RobotData | None = None) -> np.ndarray:
-        data = data or self.data()
+        data = data or self.scratch()
         fid = self.model.getFrameId(frame) if isinstance(frame, str) else frame
         pin.framesForwardKinematics(self.model, data.model, np.asarray(q, dtype=float))
         return data.model.oMf[fid].homogeneous.copy()
@@ -122,7 +131,7 @@ class Robot:
         """Self-collisions of configuration q: list of (link a, link b) in collision."""
         from .collision import colliding_pairs
 
-        data = data or self.data()
+        data = data or self.scratch()
         return colliding_pairs(self.model, data.model, self.geom, data.geom, q, stop_at_first)
 
     def random_configuration(self, rng: np.random.Generator, base_box: float = 2.0) -> np.ndarray:

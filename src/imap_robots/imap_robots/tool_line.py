@@ -16,7 +16,7 @@ def tool_line(robot, qa, qb, pos_step: float = 0.01, rot_step: float = 0.05, max
     """(n+1, nq) configurations from qa to qb (both included; same base pose), or None when the
     line leaves the workspace or the IK would switch branch (a joint step above `max_jump`)."""
     qa, qb = np.asarray(qa, float), np.asarray(qb, float)
-    data = data or robot.data()
+    data = data or robot.scratch()
     ta, tb = robot.frame_pose(qa, "tool", data), robot.frame_pose(qb, "tool", data)
     rots = Rotation.from_matrix(np.stack([ta[:3, :3], tb[:3, :3]]))
     angle = (rots[0].inv() * rots[1]).magnitude()
@@ -30,7 +30,7 @@ def tool_line(robot, qa, qb, pos_step: float = 0.01, rot_step: float = 0.05, max
     waypoints = (1 - s)[:, None] * qa + s[:, None] * qb   # base fixed; fingers interpolate
     arm = robot.arm_idx
     world_to_arm = np.linalg.inv(robot.base_pose(qa[robot.base_idx]) @ robot.base_to_arm)
-    sols = pa10_ik.solutions(world_to_arm @ poses[1:-1] @ np.linalg.inv(robot.flange_to_tool))
+    sols = pa10_ik.solutions(world_to_arm @ poses[1:-1] @ np.linalg.inv(robot.flange_to_tool), qa[arm])   # 2 pi shifts: qa's
     prev = qa[arm]
     for k in range(n - 1):
         dist = np.abs(sols[k] - prev).max(1)
@@ -43,6 +43,47 @@ def tool_line(robot, qa, qb, pos_step: float = 0.01, rot_step: float = 0.05, max
     if np.abs(qb[arm] - prev).max() > max_jump:
         return None
     return waypoints
+
+
+def translation_lines(robot, q, offsets, pos_step: float = 0.01, max_jump: float = 0.25, data=None) -> list:
+    """For each tool offset (world, (3,)) of `offsets`: tool_line from q to offset_configuration's end
+    (the tool translated, its orientation kept: the pre-grasp approach, a lift, a lowering), or None.
+    The same configurations as those two, every line's IK solved in one batch (SG_op checks two lines
+    per reached grasp)."""
+    q = np.asarray(q, float)
+    offsets = np.atleast_2d(np.asarray(offsets, float))
+    tool = robot.frame_pose(q, "tool", data)
+    steps = [max(1, int(np.ceil(np.linalg.norm(d) / pos_step - 1e-9))) for d in offsets]
+    fractions = np.concatenate([np.arange(1, n + 1) / n for n in steps])
+    poses = np.repeat(tool[None], len(fractions), 0)
+    poses[:, :3, 3] += fractions[:, None] * np.repeat(offsets, steps, 0)
+    arm = robot.arm_idx
+    world_to_arm = np.linalg.inv(robot.base_pose(q[robot.base_idx]) @ robot.base_to_arm)
+    sols = pa10_ik.solutions(world_to_arm @ poses @ np.linalg.inv(robot.flange_to_tool), q[arm])
+    out, first = [], 0
+    for n in steps:
+        line, first = sols[first:first + n], first + n
+        end = np.nansum(np.abs(line[-1] - q[arm]), axis=1)       # offset_configuration's end: nearest q's arm
+        end[np.isnan(line[-1]).any(1)] = np.inf
+        if not np.isfinite(end.min()):
+            out.append(None)
+            continue
+        waypoints = np.repeat(q[None], n + 1, 0)
+        waypoints[-1, arm] = line[-1, end.argmin()]
+        prev = q[arm]
+        for k in range(n - 1):                                      # tool_line's walk, nearest the previous
+            dist = np.abs(line[k] - prev).max(1)
+            dist[np.isnan(dist)] = np.inf
+            j = int(dist.argmin())
+            if not np.isfinite(dist[j]) or dist[j] > max_jump:
+                break
+            prev = waypoints[k + 1, arm] = line[k, j]
+        else:
+            if n == 1 or np.abs(waypoints[-1, arm] - prev).max() <= max_jump:
+                out.append(waypoints)
+                continue
+        out.append(None)
+    return out
 
 
 def offset_configuration(robot, q, offset_world, seed_arm=None, data=None):

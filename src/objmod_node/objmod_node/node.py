@@ -253,8 +253,9 @@ component = Component(
                 "human": "human",                                 # the human receiver's module
                 "max_faces": L.Limits.max_faces, "max_file_bytes": L.Limits.max_file_bytes},
     init=init,
-    inputs=[Input("state", "/{qarm}/state", JointState), Input("state2", "/{qarm2}/state", JointState),
-            Input("hand", "/{human}/hand", PoseStamped)],
+    inputs=[Input("state", "/{qarm}/state", JointState, at_start=True),
+            Input("state2", "/{qarm2}/state", JointState, at_start=True),
+            Input("hand", "/{human}/hand", PoseStamped, at_start=True)],
     posters=[Poster("objects", Objects), Poster("meshes", Objects), Poster("poses", Objects)],
     tasks=[Task("follow", period=0.1, permanent=follow, period_parameter="follow_period")],
     services=[

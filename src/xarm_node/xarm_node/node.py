@@ -116,7 +116,7 @@ component = Component(
     name="xarm",
     parameters={"end_effector": "gripper3", "qarm": "qarm"},
     init=init,
-    inputs=[Input("state", "/{qarm}/state", JointState)],
+    inputs=[Input("state", "/{qarm}/state", JointState, at_start=True)],
     clients=[Client("track", Track, "/{qarm}/track"), Client("stop", Stop, "/{qarm}/stop")],
     posters=[Poster("trajectory", JointTrajectory)],
     tasks=[Task("exec", period=0.01)],
