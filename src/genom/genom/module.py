@@ -45,7 +45,8 @@ POSTER_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST,
     depth=1,
 )
-WATCHDOG_PERIOD = 0.05  # s between the control task's checks of stopping activities and calls
+WATCHDOG_PERIOD = 0.1  # s between the control task's checks of stopping activities and calls (each a wake of
+                       # the executor, which rebuilds its wait set in Python: ~2 ms of an idle module's CPU)
 SWITCH_INTERVAL = 0.001  # s: a codel computing in Python hands the GIL to the executor this often
 INPUT_WAIT = 10.0  # s a codel's read of an `at_start` input waits for a published poster's first value
 
@@ -103,8 +104,7 @@ class Module(Builtins, Requests):
                                                   self._abort_activity, callback_group=group))
         self._introspect(self.node.create_service(Kill, "~/kill", self._kill, callback_group=group))
         self._last_state = 0.0
-        self.node.create_timer(0.1, self._publish_state_if_due, callback_group=group)
-        self.node.create_timer(WATCHDOG_PERIOD, self._watchdog, callback_group=group)
+        self.node.create_timer(WATCHDOG_PERIOD, self._control_tick, callback_group=group)   # one timer, one wake
         for task in self._tasks.values():
             task.start()
         self.publish_state()
@@ -134,6 +134,11 @@ class Module(Builtins, Requests):
     def call(self, client: str, request, timeout: float | None = None):
         """A future of the reply; fails with genom::timeout / genom::no_server (see `calls.py`)."""
         return self._calls.send(self._clients[client], request, timeout)
+
+    def _control_tick(self):
+        """The control task's periodic work: the watchdog, and genom_state when due."""
+        self._watchdog()
+        self._publish_state_if_due()
 
     def _input_cb(self, name):
         def cb(msg):

@@ -9,6 +9,8 @@ runs the simulated clock faster than the wall clock; all stamps are simulated ti
 A restarted qarm starts where the robot was, not at its start configuration: each new
 configuration is written to a state file (`state_file`, default `$IMAP_RUN_DIR/<instance>.json`
 when `imap up` runs the graph) before it is published, and read at start (state_file.py).
+The state poster is written every period while the robot moves, and every REST_PERIOD s at rest:
+every module of the graph reads it, and a still robot at 100 Hz woke each of them 100 times a second.
 The requests' checks (validators) are checks.py; the motions (trapezoids, drives, trajectories,
 decelerations) motion.py.
 """
@@ -30,6 +32,7 @@ from . import motion as M
 from .checks import check_fingers, check_goto, check_track
 from .state_file import save_state, saved_state, state_path
 
+REST_PERIOD = 0.1   # s between state writes while nothing moves (a write every period while anything does)
 
 
 class Running:
@@ -67,6 +70,7 @@ def init(m):
     ids.t = ids.t_start = time.time()
     ids.wall_start = time.monotonic()
     ids.slots = {"motion": None, "fingers": None}
+    ids.written, ids.written_at = None, -np.inf   # the last (q, qd) written, when (wall clock)
     return ids
 
 
@@ -81,6 +85,11 @@ def servo(c):
         j = run.motion.joints if run.motion.joints is not None else slice(None)
         ids.q[j], ids.qd[j] = q[j], qd[j]
     save_state(ids)
+    still = ids.written is not None and np.array_equal(ids.q, ids.written[0]) and np.array_equal(ids.qd, ids.written[1])
+    now = time.monotonic()
+    if still and now - ids.written_at < REST_PERIOD:
+        return
+    ids.written, ids.written_at = (ids.q.copy(), ids.qd.copy()), now
     c.write("state", convert.joint_state(ids.robot, ids.q, ids.qd, ids.t))
 
 
