@@ -8,6 +8,8 @@ taken through the face planes n . x <= d of its convex hull:
   - colliding with it (convex obstacles only): a box corner or centre inside, a sphere's centre
     inside, or a sphere crossing the nearest plane at a point of the obstacle;
   - otherwise unknown: coal decides (reach.HandChecker.free).
+A hand whose geometries' bounding spheres all miss the obstacle's is free of it without its planes
+(an obstacle across the room from the candidates costs nothing).
 """
 from __future__ import annotations
 
@@ -26,21 +28,36 @@ class ConvexObstacles:
     4x4 pose), or (name, ObstacleGeometry, None, pose) built once)."""
 
     def __init__(self, obstacles):
-        self.planes = [(*g.planes(pose), g.convex) for _, g, pose in placed(obstacles)]   # (normals, offsets, convex)
+        self.planes = [(*g.planes(pose), g.convex, *g.sphere(pose)) for _, g, pose in placed(obstacles)]
+        # (normals, offsets, convex, bounding sphere centre, radius)
 
     def states(self, shapes, poses: np.ndarray) -> np.ndarray:
         """(N,) COLLIDES, UNKNOWN or FREE of every obstacle, for hand geometries `shapes` (coal
         geometries) at world poses (N, G, 4, 4)."""
         out = np.full(len(poses), FREE)
-        for normals, offsets, convex in self.planes:
-            hit = np.zeros(len(poses), bool)
-            clear = np.ones(len(poses), bool)
+        reach = np.array([_radius(shape) for shape in shapes])
+        for normals, offsets, convex, centre, radius in self.planes:
+            near = np.flatnonzero((np.linalg.norm(poses[:, :, :3, 3] - centre, axis=2) < reach + radius).any(1))
+            if not len(near):
+                continue
+            hit = np.zeros(len(near), bool)
+            clear = np.ones(len(near), bool)
             for g, shape in enumerate(shapes):
-                h, c = _geometry(shape, poses[:, g], normals, offsets)
+                h, c = _geometry(shape, poses[near, g], normals, offsets)
                 hit |= h & convex
                 clear &= c
-            out = np.where(hit, COLLIDES, np.where(clear | (out == COLLIDES), out, UNKNOWN))
+            mine = out[near]
+            out[near] = np.where(hit, COLLIDES, np.where(clear | (mine == COLLIDES), mine, UNKNOWN))
         return out
+
+
+def _radius(shape) -> float:
+    """The radius of a hand geometry's bounding sphere about its frame's origin (inf: unknown shape)."""
+    if isinstance(shape, coal.Box):
+        return float(np.linalg.norm(shape.halfSide))
+    if isinstance(shape, coal.Sphere):
+        return float(shape.radius)
+    return np.inf
 
 
 def _geometry(shape, pose, normals, offsets):

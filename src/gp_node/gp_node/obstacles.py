@@ -25,6 +25,8 @@ class ObstacleGeometry:
         d = np.einsum("ij,ij->i", n, hull.vertices[hull.faces[:, 0]])
         _, keep = np.unique(np.round(np.c_[n, d], 9), axis=0, return_index=True)  # coplanar triangles
         self.normals, self.offsets = n[keep], d[keep]
+        self.centre = (hull.vertices.min(0) + hull.vertices.max(0)) / 2          # bounding sphere
+        self.radius = float(np.linalg.norm(hull.vertices - self.centre, axis=1).max())
         self.bvh = collision.mesh_bvh(vertices, faces) if bvh is None else bvh
 
     def planes(self, pose) -> tuple[np.ndarray, np.ndarray]:
@@ -32,6 +34,11 @@ class ObstacleGeometry:
         pose = np.asarray(pose, float)
         n = self.normals @ pose[:3, :3].T
         return n, self.offsets + n @ pose[:3, 3]
+
+    def sphere(self, pose) -> tuple[np.ndarray, float]:
+        """The bounding sphere at `pose`: (centre in the world, radius)."""
+        pose = np.asarray(pose, float)
+        return pose[:3, :3] @ self.centre + pose[:3, 3], self.radius
 
 
 def placed(obstacles) -> list[tuple[str, ObstacleGeometry, np.ndarray]]:

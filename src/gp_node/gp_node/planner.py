@@ -290,8 +290,10 @@ def _grasps(obj, pose, found, mu, m, rng) -> tuple[list[Grasp], float]:
             for i, (_, q) in enumerate(found)], t
 
 
-def with_linf(obj: ObjectModel, pose, grasp: Grasp, mu: float, m: int = 8) -> Grasp:
-    """Set the L-infinity measure (a hull of m^3 points: for the chosen grasps only)."""
+def with_linf(obj: ObjectModel, pose, grasp: Grasp, mu: float, m: int = 4) -> Grasp:
+    """Set the L-infinity measure (Ferrari-Canny Q_inf, thesis 1.9: the hull of the Minkowski sum,
+    (m+1)^3 points in 6D), for the reply's grasps only, with m = 4 edges per friction cone: the 729
+    points of the ranking's 8-edge cones give a hull of ~70,000 facets, ~1 s, 10x the plan itself."""
     centre = pose[:3, :3] @ obj.inertia.center + pose[:3, 3]
     w = primitive_wrenches(grasp.contacts[None], grasp.normals[None], centre, obj.inertia.radius, mu, m)[0]
     grasp.quality_linf = linf_quality(w)
