@@ -80,6 +80,20 @@ def component_pairs(mesh, levels: int = LEVELS, threshold: float = 0.05):
         level = halves
 
 
+def object_pairs(obj, levels: int = LEVELS):
+    """component_pairs of an object model, decomposed once per model (gP's world model keeps one per
+    object id and revision): the pairs found so far are replayed, the decomposition goes on lazily."""
+    memo = obj.__dict__.setdefault("_component_pairs", {})
+    done, source = memo.setdefault(levels, ([], component_pairs(obj.mesh, levels)))
+    for k in itertools.count():
+        if k == len(done):
+            pair = next(source, None)
+            if pair is None:
+                return
+            done.append(pair)
+        yield done[k]
+
+
 def too_small(obj, robot_a, robot_b) -> str:
     """Why two hands cannot hold the object apart, if its length alone tells: "" otherwise."""
     need = HAND_WIDTH.get(robot_a.end_effector, 0.0) + HAND_WIDTH.get(robot_b.end_effector, 0.0)
@@ -103,7 +117,7 @@ def plan_double(robot_a, robot_b, obj, pose, obstacles=(), *, levels: int = LEVE
     """(grasp for robot_a, grasp for robot_b, the two components, pairs tried, counts), or None in
     place of the grasps when no pair of components gives two grasps whose hands are apart."""
     hands, counts, tried = Hands(robot_a, robot_b), Counts(), 0
-    pairs = _assignments(component_pairs(obj.mesh, levels), robot_a.end_effector != robot_b.end_effector)
+    pairs = _assignments(object_pairs(obj, levels), robot_a.end_effector != robot_b.end_effector)
     for part_a, part_b in itertools.islice(pairs, TRIES):
         tried += 1
         found = []

@@ -2,9 +2,17 @@
 geometries placed at a configuration (pinocchio geometry model)."""
 from __future__ import annotations
 
+import hashlib
+import threading
+from collections import OrderedDict
+
 import coal
 import numpy as np
 import pinocchio as pin
+
+SOLIDS = 256   # obstacle geometries kept by content (a robot's links as the other robot's obstacles, each request)
+_solids: OrderedDict = OrderedDict()
+_solids_lock = threading.Lock()
 
 
 def mesh_bvh(vertices, faces) -> coal.BVHModelOBBRSS:
@@ -21,7 +29,33 @@ def mesh_bvh(vertices, faces) -> coal.BVHModelOBBRSS:
 
 def solid(vertices, faces):
     """An obstacle's coal geometry: its convex hull (a solid: a link wholly inside it collides)
-    when the mesh is convex (boxes: furniture, walls), else its BVH (a surface)."""
+    when the mesh is convex (boxes: furniture, walls), else its BVH (a surface). Built once per
+    mesh content (the last SOLIDS kept: coal geometries are shared, never changed)."""
+    return _cached("solid", vertices, faces, _build_solid)
+
+
+def held_bvh(vertices, faces) -> coal.BVHModelOBBRSS:
+    """mesh_bvh of a held object, built once per mesh content (as `solid`)."""
+    return _cached("bvh", vertices, faces, mesh_bvh)
+
+
+def _cached(kind, vertices, faces, build):
+    v = np.ascontiguousarray(vertices, dtype=float)
+    f = np.ascontiguousarray(faces, dtype=np.int64)
+    key = (kind, v.shape, f.shape, hashlib.blake2b(v.tobytes() + f.tobytes(), digest_size=16).digest())
+    with _solids_lock:
+        if key in _solids:
+            _solids.move_to_end(key)
+            return _solids[key]
+    shape = build(v, f)
+    with _solids_lock:
+        _solids[key] = shape
+        while len(_solids) > SOLIDS:
+            _solids.popitem(last=False)
+    return shape
+
+
+def _build_solid(vertices, faces):
     import trimesh
 
     if trimesh.Trimesh(vertices, faces).is_convex:

@@ -31,7 +31,7 @@ class Scene:
             name, v, f, in_tool = attached
             frame = robot.model.frames[robot.tool_frame]
             placement = frame.placement * pin.SE3(np.asarray(in_tool, float))
-            shape = v if f is None else collision.mesh_bvh(v, f)
+            shape = v if f is None else collision.held_bvh(v, f)
             obj = pin.GeometryObject(f"held:{name}", frame.parentJoint, robot.tool_frame, placement, shape)
             self.attached_id = self.geom.addGeometryObject(obj)
             hand = {robot.model.getJointId(j) for j in robot.finger_names + ("j6",)}
