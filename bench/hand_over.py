@@ -97,22 +97,26 @@ def hand_over(name, mesh, scene, seed, obj):
         return "no exchange"
     c = ex.configurations[0]
     obj_obstacle = ("object", mesh.vertices, mesh.faces, pose)
+    which = "the giver's transit"
     try:
         t = time.perf_counter()
         others = link_obstacles(robot, q2, "qarm2")
         transit = path(robot, fixed + others + [obj_obstacle], bounds, q1, pick, seed, approach=0.08)
+        which = "the giver's transfer"
         transfer = path(robot, fixed + others, bounds, transit.path[-1], c.giver, seed,
                         holding=(mesh.vertices, mesh.faces, np.linalg.inv(in_obj[0])))
         at_exchange = ("object", mesh.vertices, mesh.faces, c.object_pose)
+        which = "the receiver's transit"
         path(robot, fixed + link_obstacles(robot, transfer.path[-1], "qarm") + [at_exchange], bounds, q2, c.receiver,
              seed, approach=0.08)
         home = transfer.path[-1].copy()
         home[robot.arm_idx] = HOME_ARM
+        which = "the giver's retreat"
         path(robot, fixed + link_obstacles(robot, c.receiver, "qarm2") + [at_exchange], bounds, transfer.path[-1],
              home, seed, depart=0.08)
         times["PP_op"] = time.perf_counter() - t
     except PathError as e:
-        return f"no path ({e.name})"
+        return f"no path ({e.name}: {which})"
     return times
 
 

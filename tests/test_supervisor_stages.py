@@ -264,6 +264,23 @@ def test_a_call_given_up_on_is_aborted_once_its_module_lists_it_and_the_reply_wa
     assert name == "imap::timeout" and "/xarm/track_path" in detail
 
 
+def test_an_abandoned_call_to_a_module_that_died_is_settled_at_once():
+    """gP killed while it plans (module_lost): its respawned process never had the call, so the task
+    does not wait CANCEL_WAIT for it to end before it replies."""
+    from imap_interfaces.msg import TaskInfo
+
+    inputs = {"life_gp": GenomState(module="gp", tasks=[TaskInfo(name="planner", cycles=100)])}
+    a = SimpleNamespace(read=inputs.get, call=lambda *args: Future())
+    w = watch.Watch({"SG_op": "gp"}, {"gp": "gp"})
+    w._update(a)
+    call = watch.Call("SG_op", "plan_grasp_set", Future(), time.monotonic(), 60.0, None, sent_at=time.time())
+    w.abandon(a, call)
+    inputs["life_gp"] = GenomState(module="gp", tasks=[TaskInfo(name="planner", cycles=150)])   # it plans on
+    assert not w.settled(a)                       # alive and the call not ended: the task waits
+    inputs["life_gp"] = GenomState(module="gp", tasks=[TaskInfo(name="planner", cycles=1)])   # a new process
+    assert w.settled(a)
+
+
 def _stamp(t: float):
     from builtin_interfaces.msg import Time
     return Time(sec=int(t), nanosec=int((t % 1) * 1e9))

@@ -94,11 +94,15 @@ class Watch:
         for m in (module,) + DRIVES.get(module, ()):
             if since is not None and self.restarted.get(m, -1.0) > since:
                 return self.names[m]
-            last = self.seen[m][1]
-            heard = max(t for k, (_, t) in self.seen.items() if k != m)   # the others' latest sign of life
-            if now - last > LOST_AFTER and heard - last > LOST_AFTER:
+            if self._silent(m, now):
                 return self.names[m]
         return ""
+
+    def _silent(self, m: str, now: float) -> bool:
+        """No sign of life of module m for LOST_AFTER while the others were heard from."""
+        last = self.seen[m][1]
+        heard = max(t for k, (_, t) in self.seen.items() if k != m)   # the others' latest sign of life
+        return now - last > LOST_AFTER and heard - last > LOST_AFTER
 
     def sent(self, a, row, future, deadline: float) -> Call:
         k = self.clients[row.client][len("xarm"):] if self.clients[row.client].startswith("xarm") else ""
@@ -112,12 +116,20 @@ class Watch:
         self.cancel(a, call)
 
     def settled(self, a) -> bool:
-        """Every abandoned call has ended (or waited CANCEL_WAIT); the others are aborted once listed."""
+        """Every abandoned call has ended, or its module died (nothing of it is left to end: a respawned
+        process never had it), or it waited CANCEL_WAIT; the others are aborted once listed."""
+        self._update(a)
         now = time.monotonic()
-        self.abandoned = [c for c in self.abandoned if not c.future.done() and now - c.abandoned < CANCEL_WAIT]
+        self.abandoned = [c for c in self.abandoned if not c.future.done() and not self._gone(c)
+                          and now - c.abandoned < CANCEL_WAIT]
         for call in self.abandoned:
             self.cancel(a, call)
         return not self.abandoned
+
+    def _gone(self, call: Call) -> bool:
+        """The call's module died after it was sent: restarted since, or silent for LOST_AFTER."""
+        m = self.clients[call.client]
+        return self.restarted.get(m, -1.0) > call.sent or self._silent(m, time.monotonic())
 
     def cancel(self, a, call: Call) -> None:
         """Abort the remote activity of a call the supervisor gives up on (its module's genom_state

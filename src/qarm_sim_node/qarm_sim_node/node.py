@@ -106,7 +106,8 @@ def _main(a):
     if run is not None and not run.done(ids.t):
         return Pause("main")
     a.rep.final = convert.joint_state(ids.robot, ids.q, ids.qd, ids.t)
-    a.rep.duration = ids.t - a.local.t0
+    # the motion's own duration: the codel may see its end a few ticks late on a loaded machine
+    a.rep.duration = run.motion.duration if run is not None else ids.t - a.local.t0
     return ETHER
 
 
