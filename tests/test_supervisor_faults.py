@@ -66,9 +66,9 @@ def _wait_for(states, task, state, timeout=120):
 @pytest.mark.parametrize("module, during", [
     ("qarm", "approach"),
     pytest.param("xarm", "approach", marks=pytest.mark.xfail(strict=False, reason=(
-        "issue 14 open: the kill is caught (imap::module_lost, respawn), but the next task's /xarm/track_path to "
-        "the respawned xarm gave no reply within the 30 s deadline the watch gives before xarm's trajectory is "
-        "seen (first run after the merges; not yet debugged)"))),
+        "issue 14 open: failed in some runs (the task's reply late, or the next track_path to the respawned xarm "
+        "unanswered); passed in stop 22's CI and after stop 23's fix of the supervisor waiting CANCEL_WAIT for a "
+        "call to a module that died (watch.settled): to be removed once CI passes it twice"))),
     ("gp", "grasps")])
 def test_a_module_killed_during_a_pick_and_place_ends_it_with_module_lost_and_the_next_task_succeeds(
         client, tmp_path, module, during):
