@@ -170,3 +170,19 @@ def test_plan_double_grasp_igp_op(gp_graph, client):
                                "genom::bad_input")):
         bad = client.call(PlanDoubleGrasp, "/gp/plan_double_grasp", timeout=60, **fields)
         assert not bad.success and bad.exception == exception, (bad.exception, bad.detail)
+
+
+def test_a_named_robot_whose_state_never_comes_is_no_robot_state(gp_graph, client):
+    """gP alone (no qarm2 in the graph): a request naming robot qarm2 waits for its state (the kit's
+    INPUT_WAIT, discovery after start-up), then is refused; it is never planned from a made-up state."""
+    from sensor_msgs.msg import JointState
+
+    from genom.module import INPUT_WAIT
+    from imap_interfaces.srv import PlanPath
+
+    goal = JointState(name=["base_x", "base_y"], position=[0.5, 0.0])
+    reply = client.call(PlanPath, "/gp/plan_path", timeout=INPUT_WAIT + 120, robot="qarm2", goal=goal, seed=1)
+    assert not reply.success and reply.exception == "gp::no_robot_state", (reply.exception, reply.detail)
+    assert "/qarm2/state" in reply.detail
+    ok = client.call(PlanPath, "/gp/plan_path", timeout=120, goal=goal, seed=1)   # the first robot: gP alone plans
+    assert ok.success, ok.detail                                                    # from its neutral configuration

@@ -33,8 +33,8 @@ class Context:
     def write(self, poster: str, msg) -> None:
         self.module.write(poster, msg)
 
-    def read(self, name: str):
-        return self.module.read(name)
+    def read(self, name: str, expected: bool = False):
+        return self.module.read(name, expected)
 
     def call(self, client: str, request, timeout: float | None = None) -> Future:
         """Send a request to another module; returns a future (poll `done()` from a codel).

@@ -118,16 +118,19 @@ class Module(Builtins, Requests):
     def write(self, poster: str, msg) -> None:
         self._posters[poster].publish(msg)
 
-    def read(self, name: str):
+    def read(self, name: str, expected: bool = False):
         """Last value received on input port `name` (None before the first). A codel's read of an
         `at_start` input that is published but whose latched value has not arrived yet (discovery after
         start-up) waits for it, up to INPUT_WAIT s: a request is never served as if the graph had no
-        robot state when it has one. The executor's reads never wait."""
+        robot state when it has one. `expected`: the request needs it (a robot it names), so the read
+        waits up to INPUT_WAIT even before its publisher is discovered. The executor's reads never wait."""
         msg = self._inputs.get(name)
-        if (msg is None and name in self._arrived and isinstance(threading.current_thread(), TaskThread)
-                and self.node.count_publishers(self._input_topics[name]) > 0):
-            if not self._arrived[name].wait(INPUT_WAIT):
-                self._arrived[name].set()   # waited once: a poster that never comes is not waited for again
+        if msg is None and name in self._arrived and isinstance(threading.current_thread(), TaskThread):
+            if expected:
+                self._arrived[name].wait(INPUT_WAIT)
+            elif self.node.count_publishers(self._input_topics[name]) > 0:
+                if not self._arrived[name].wait(INPUT_WAIT):
+                    self._arrived[name].set()   # waited once: a poster that never comes is not waited for again
             msg = self._inputs.get(name)
         return msg
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from genom import BadInput, convert
+from genom import BadInput, GenomError, convert
 from imap_interfaces.msg import ObjectModel
 from imap_robots import Human, load
 from imap_robots.bodies import link_obstacles
@@ -33,8 +33,12 @@ def named(a, name: str) -> str:
 
 
 def state(a, name: str):
-    """The latest /<robot>/state of the request's robot (None before the first)."""
-    return a.read(instances(a)[named(a, name)])
+    """The latest /<robot>/state of the request's robot (None before the first). A robot the request
+    names must have one: its state is waited for (genom's INPUT_WAIT), then gp::no_robot_state."""
+    msg = a.read(instances(a)[named(a, name)], expected=bool(name))
+    if msg is None and name:
+        raise GenomError("gp::no_robot_state", f"nothing received on /{named(a, name)}/state")
+    return msg
 
 
 def end_effector(msg) -> str:
