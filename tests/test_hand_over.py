@@ -125,9 +125,9 @@ def test_an_abort_during_the_exchange_stops_both_robots_and_says_who_holds_the_o
 
     from helpers import LATCHED
 
-    # the receiver at the real pace, so that its approach lasts; the giver fast to get there
+    # the receiver at half the real pace, so that its approach outlasts a loaded machine's abort; the giver fast
     with Graph(os.path.join(ROOT, "graphs", "handover.yaml"), "--timeout", str(UP_WAIT), "-p", "qarm.time_scale:=4.0",
-               "-p", "qarm2.time_scale:=1.0", timeout=UP_WAIT):
+               "-p", "qarm2.time_scale:=0.5", timeout=UP_WAIT):
         states = []
         with client.lock:
             sub = client.node.create_subscription(ImapState, "/imap/state", lambda m: states.append(m.state), LATCHED)
