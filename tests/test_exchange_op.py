@@ -40,6 +40,8 @@ class Context:
     def read(self, name):
         return self.inputs.get(name)
 
+    expect = read   # the kit's context waits for an input a request needs: here every input is there or never comes
+
 
 @pytest.fixture(scope="module")
 def bar():

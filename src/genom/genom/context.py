@@ -33,8 +33,12 @@ class Context:
     def write(self, poster: str, msg) -> None:
         self.module.write(poster, msg)
 
-    def read(self, name: str, expected: bool = False):
-        return self.module.read(name, expected)
+    def read(self, name: str):
+        return self.module.read(name)
+
+    def expect(self, name: str):
+        """`read` of an input the request needs (a robot it names): waits for its first value (module.read)."""
+        return self.module.read(name, expected=True)
 
     def call(self, client: str, request, timeout: float | None = None) -> Future:
         """Send a request to another module; returns a future (poll `done()` from a codel).

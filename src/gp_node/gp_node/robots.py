@@ -35,9 +35,10 @@ def named(a, name: str) -> str:
 def state(a, name: str):
     """The latest /<robot>/state of the request's robot (None before the first). A robot the request
     names must have one: its state is waited for (genom's INPUT_WAIT), then gp::no_robot_state."""
-    msg = a.read(instances(a)[named(a, name)], expected=bool(name))
+    instance = named(a, name)
+    msg = a.expect(instances(a)[instance]) if name else a.read(instances(a)[instance])
     if msg is None and name:
-        raise GenomError("gp::no_robot_state", f"nothing received on /{named(a, name)}/state")
+        raise GenomError("gp::no_robot_state", f"nothing received on /{instance}/state")
     return msg
 
 
