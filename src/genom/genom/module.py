@@ -85,7 +85,7 @@ class Module(Builtins, Requests):
         self._state_pub = self.node.create_publisher(GenomState, "~/genom_state", POSTER_QOS)
         fmt = vars(self.params)
         for inp in component.inputs:
-            self.node.create_subscription(inp.type, inp.topic.format(**fmt), self._input_cb(inp.name),
+            self.node.create_subscription(inp.type, self._input_topics[inp.name], self._input_cb(inp.name),
                                           POSTER_QOS, callback_group=group)
         self._clients = {c.name: self.node.create_client(c.type, c.service.format(**fmt),
                                                          callback_group=group)

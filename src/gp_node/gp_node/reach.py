@@ -175,8 +175,8 @@ def reach_with_fingers(robot, scene, tool_world: np.ndarray, finger_q: np.ndarra
     q[robot.finger_idx] = finger_q
     for k in np.flatnonzero(~np.isnan(arms).any(1)):
         q[robot.base_idx], q[robot.arm_idx] = base_poses[k], arms[k]
-        if robot.within_limits(q)[0] and scene.free(q, data) and all(
-                line is not None for line in (translation_lines(robot, q, lines) if len(lines) else ())) \
+        if robot.within_limits(q)[0] and scene.free(q, data) \
+                and all(line is not None for line in translation_lines(robot, q, lines)) \
                 and (accept is None or accept(q.copy(), data)):
             return q.copy()
     return None

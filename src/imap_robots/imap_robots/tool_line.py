@@ -30,19 +30,29 @@ def tool_line(robot, qa, qb, pos_step: float = 0.01, rot_step: float = 0.05, max
     waypoints = (1 - s)[:, None] * qa + s[:, None] * qb   # base fixed; fingers interpolate
     arm = robot.arm_idx
     world_to_arm = np.linalg.inv(robot.base_pose(qa[robot.base_idx]) @ robot.base_to_arm)
-    sols = pa10_ik.solutions(world_to_arm @ poses[1:-1] @ np.linalg.inv(robot.flange_to_tool), qa[arm])   # 2 pi shifts: qa's
-    prev = qa[arm]
-    for k in range(n - 1):
-        dist = np.abs(sols[k] - prev).max(1)
+    # the 2 pi shifts of the joints nearest qa's
+    sols = pa10_ik.solutions(world_to_arm @ poses[1:-1] @ np.linalg.inv(robot.flange_to_tool), qa[arm])
+    walk = _walk(sols, qa[arm], qb[arm], max_jump)
+    if walk is None:
+        return None
+    waypoints[1:-1, arm] = walk
+    return waypoints
+
+
+def _walk(sols, start, end, max_jump: float):
+    """The arm through the IK solutions (k, 8, 6) of a line's intermediate poses, each the one nearest
+    the previous from `start`; None when the IK would switch branch (a joint step above `max_jump`,
+    the step to `end` included)."""
+    prev, out = start, []
+    for s in sols:
+        dist = np.abs(s - prev).max(1)
         dist[np.isnan(dist)] = np.inf
         j = int(dist.argmin())
-        if not np.isfinite(dist[j]) or dist[j] > max_jump:
+        if dist[j] > max_jump:
             return None
-        prev = sols[k, j]
-        waypoints[k + 1, arm] = prev
-    if np.abs(qb[arm] - prev).max() > max_jump:
-        return None
-    return waypoints
+        prev = s[j]
+        out.append(prev)
+    return None if np.abs(end - prev).max() > max_jump else out
 
 
 def translation_lines(robot, q, offsets, pos_step: float = 0.01, max_jump: float = 0.25, data=None) -> list:
@@ -51,7 +61,9 @@ def translation_lines(robot, q, offsets, pos_step: float = 0.01, max_jump: float
     The same configurations as those two, every line's IK solved in one batch (SG_op checks two lines
     per reached grasp)."""
     q = np.asarray(q, float)
-    offsets = np.atleast_2d(np.asarray(offsets, float))
+    offsets = np.asarray(offsets, float).reshape(-1, 3)
+    if not len(offsets):
+        return []
     tool = robot.frame_pose(q, "tool", data)
     steps = [max(1, int(np.ceil(np.linalg.norm(d) / pos_step - 1e-9))) for d in offsets]
     fractions = np.concatenate([np.arange(1, n + 1) / n for n in steps])
@@ -70,19 +82,10 @@ def translation_lines(robot, q, offsets, pos_step: float = 0.01, max_jump: float
             continue
         waypoints = np.repeat(q[None], n + 1, 0)
         waypoints[-1, arm] = line[-1, end.argmin()]
-        prev = q[arm]
-        for k in range(n - 1):                                      # tool_line's walk, nearest the previous
-            dist = np.abs(line[k] - prev).max(1)
-            dist[np.isnan(dist)] = np.inf
-            j = int(dist.argmin())
-            if not np.isfinite(dist[j]) or dist[j] > max_jump:
-                break
-            prev = waypoints[k + 1, arm] = line[k, j]
-        else:
-            if n == 1 or np.abs(waypoints[-1, arm] - prev).max() <= max_jump:
-                out.append(waypoints)
-                continue
-        out.append(None)
+        walk = [] if n == 1 else _walk(line[:-1], q[arm], waypoints[-1, arm], max_jump)   # as tool_line
+        if walk:
+            waypoints[1:-1, arm] = walk
+        out.append(None if walk is None else waypoints)
     return out
 
 

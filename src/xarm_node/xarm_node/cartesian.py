@@ -64,7 +64,7 @@ def straight_path(robot, configs, joint_space: bool = False) -> list[Segment]:
 
 def deviation(robot, q_samples, qa, qb, data=None) -> float:
     """Largest distance of the tool, over configurations q_samples, from the segment [tool(qa), tool(qb)]."""
-    data = data or robot.data()
+    data = data or robot.scratch()
     a, b = robot.frame_pose(qa, "tool", data)[:3, 3], robot.frame_pose(qb, "tool", data)[:3, 3]
     ab = b - a
     worst = 0.0
