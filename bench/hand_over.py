@@ -9,7 +9,8 @@ roadmap each run), CT_op (the giver's pick configuration), and the four paths of
 transit (approach), its transfer to the exchange (holding the object, robot 2 an obstacle), the
 receiver's transit (approach; robot 1 at the exchange and the object obstacles), the giver's
 retreat. CT_op comes before EC_op (as in the supervisor): when the first grasp cannot pick the object
-where it rests, the giver takes the second. Seeds 0..runs-1, median seconds per operator and in all;
+where it rests, the giver takes the second; when neither can, or EC_op finds no exchange for them,
+IGP_op plans the next pair (next seed, REPLANS times), and the operators' times add up. Seeds 0..runs-1, median seconds per operator and in all;
 "first": the first run's total, which decomposes the object (Alg. 16's parts, made once per object model
 as gP's world model keeps it). The thesis' Table 5.3 took 49-323 s for the double grasps alone (500 MHz);
 the target is <= 2 s in all. A run that finds no double grasp, exchange or path says which.
@@ -32,8 +33,10 @@ from gp_node.exchange import Side, exchange_configurations
 from gp_node.path_planning import PathError, PathPlanner, plan_with_ends
 from gp_node.planner import ObjectModel
 from gp_node.reach import finger_joints
+from imap_node.hand_over import REPLANS
 from imap_robots import load
 from imap_robots.bodies import link_obstacles
+from imap_robots.fingertip_placement import opened
 from imap_robots.scene import Scene
 from objmod_node import scene_file
 
@@ -69,54 +72,64 @@ def hand_over(name, mesh, scene, seed, obj):
     pts = np.concatenate([v @ P[:3, :3].T + P[:3, 3] for _, v, _, P in fixed])[:, :2]
     bounds = (tuple(pts.min(0)), tuple(pts.max(0)))
     pose = resting(mesh, scene)
-    t, times = time.perf_counter(), dict.fromkeys(OPS, 0.0)
-    first, second, *_ = plan_double(robot, robot, obj, pose, seed=seed)
-    times["IGP_op"] = time.perf_counter() - t
-    if first is None:
-        return "no double grasp"
+    times, pick = dict.fromkeys(OPS, 0.0), None
     q1, q2 = robot.neutral(), robot.neutral()
     q2[robot.base_idx] = scene.start_of("qarm2").base
-    t = time.perf_counter()
-    for pair in ((first, second), (second, first)):   # CT_op; the other grasp when the first cannot pick it
-        in_obj = [np.linalg.inv(pose) @ g.frame for g in pair]
-        fingers = [finger_joints(robot, g.fingers) for g in pair]
-        held = Scene(robot, fixed + link_obstacles(robot, q2, "qarm2"),
-                     attached=("object", mesh.vertices, mesh.faces, np.linalg.inv(in_obj[0])))
-        pick, _ = placing_configuration(robot, held, in_obj[0], pose, fingers[0], seed=seed,
-                                        start_base=q1[robot.base_idx])
-        if pick is not None:
+    for replan in range(REPLANS + 1):      # the machine's another_pair: IGP_op again with the next seed
+        t = time.perf_counter()
+        first, second, *_ = plan_double(robot, robot, obj, pose, seed=seed + replan)
+        times["IGP_op"] += time.perf_counter() - t
+        if first is None:
+            return "no double grasp"
+        t = time.perf_counter()
+        for pair in ((first, second), (second, first)):   # CT_op; the other grasp when the first cannot pick it
+            in_obj = [np.linalg.inv(pose) @ g.frame for g in pair]
+            fingers = [finger_joints(robot, g.fingers) for g in pair]
+            held = Scene(robot, fixed + link_obstacles(robot, q2, "qarm2"),
+                         attached=("object", mesh.vertices, mesh.faces, np.linalg.inv(in_obj[0])))
+            pick, tool = placing_configuration(robot, held, in_obj[0], pose, fingers[0], seed=seed + replan,
+                                               start_base=q1[robot.base_idx])
+            if pick is not None:
+                in_obj[0] = np.linalg.inv(pose) @ tool      # the grasp as held: CT_op's tool (the machine's _picked)
+                break
+        times["CT_op"] += time.perf_counter() - t
+        if pick is None:
+            continue
+        t = time.perf_counter()
+        ex = exchange_configurations(mesh, Side(robot, in_obj[0], q1[robot.base_idx], fingers[0]),
+                                     Side(robot, in_obj[1], q2[robot.base_idx], fingers[1]), fixed,
+                                     seed=seed + replan, keep=3)
+        times["EC_op"] += time.perf_counter() - t
+        if ex.configurations:
             break
-    times["CT_op"] = time.perf_counter() - t
-    if pick is None:
-        return "no pick configuration (CT_op)"
-    t = time.perf_counter()
-    ex = exchange_configurations(mesh, Side(robot, in_obj[0], q1[robot.base_idx], fingers[0]),
-                                 Side(robot, in_obj[1], q2[robot.base_idx], fingers[1]), fixed, seed=seed, keep=3)
-    times["EC_op"] = time.perf_counter() - t
-    if not ex.configurations:
-        return "no exchange"
+    else:
+        return f"no pair of {REPLANS + 1} picks it and meets at an exchange"
+    seed += replan                         # the task's seed from here on, as the machine's
     c = ex.configurations[0]
     obj_obstacle = ("object", mesh.vertices, mesh.faces, pose)
     which = "the giver's transit"
     try:
         t = time.perf_counter()
         others = link_obstacles(robot, q2, "qarm2")
-        transit = path(robot, fixed + others + [obj_obstacle], bounds, q1, pick, seed, approach=0.08)
+        transit = path(robot, fixed + others + [obj_obstacle], bounds, q1, pick, seed, approach=motions.APPROACH)
         which = "the giver's transfer"
-        transfer = path(robot, fixed + others, bounds, transit.path[-1], c.giver, seed,
+        closed = transit.path[-1].copy()           # fingm closed the pre-shaped hand on the object
+        closed[robot.finger_idx] = fingers[0]
+        transfer = path(robot, fixed + others, bounds, closed, c.giver, seed,
                         holding=(mesh.vertices, mesh.faces, np.linalg.inv(in_obj[0])))
         at_exchange = ("object", mesh.vertices, mesh.faces, c.object_pose)
         which = "the receiver's transit"
         path(robot, fixed + link_obstacles(robot, transfer.path[-1], "qarm") + [at_exchange], bounds, q2, c.receiver,
-             seed, approach=0.08)
-        home = transfer.path[-1].copy()
+             seed, approach=motions.APPROACH)
+        let_go = opened(robot, transfer.path[-1])  # fingm opened the giver's hand (the receiver holds it)
+        home = let_go.copy()
         home[robot.arm_idx] = HOME_ARM
         which = "the giver's retreat"
-        path(robot, fixed + link_obstacles(robot, c.receiver, "qarm2") + [at_exchange], bounds, transfer.path[-1],
-             home, seed, depart=0.08)
+        path(robot, fixed + link_obstacles(robot, c.receiver, "qarm2") + [at_exchange], bounds, let_go,
+             home, seed, depart=motions.APPROACH)
         times["PP_op"] = time.perf_counter() - t
     except PathError as e:
-        return f"no path ({e.name}: {which})"
+        return f"no path ({e.name}: {which}: {e})"
     return times
 
 

@@ -79,8 +79,8 @@ def test_robot_to_robot_configurations_close_both_chains_and_are_collision_free(
     robot, mesh, first, second = bar
     giver, receiver = sides(bar, (0.0, 0.0, 0.0), (2.0, 0.0, np.pi))
     obstacle, world = table()
-    out = exchange_configurations(mesh, giver, receiver, [obstacle], radius=1.0, keep=6, seed=3)
-    assert len(out.configurations) == 6 and out.counts.valid == 6
+    out = exchange_configurations(mesh, giver, receiver, [obstacle], radius=1.0, keep=5, seed=3)
+    assert len(out.configurations) == 5 and out.counts.valid == 5
     assert out.counts.giver_collides + out.counts.receiver_collides > 0      # the table is in the way
     obj = [("object", collision.mesh_bvh(mesh.vertices, mesh.faces), None)]
     for c in out.configurations:
@@ -98,8 +98,36 @@ def test_robot_to_robot_configurations_close_both_chains_and_are_collision_free(
             assert np.hypot(*(q[robot.base_idx][:2] - side.base[:2])) <= 1.0 + 1e-9
     costs = [c.cost for c in out.configurations]
     assert costs == sorted(costs)
-    again = exchange_configurations(mesh, giver, receiver, [obstacle], radius=1.0, keep=6, seed=3)
+    again = exchange_configurations(mesh, giver, receiver, [obstacle], radius=1.0, keep=5, seed=3)
     assert all(np.array_equal(a.giver, b.giver) for a, b in zip(out.configurations, again.configurations))
+
+
+def test_the_receiver_s_approach_and_the_giver_s_retreat_are_clear_of_the_other_robot_and_the_table(bar):
+    """The straight motions the exchange executes (motions.ends): the receiver's pre-shaped approach
+    and the giver's opened retreat, APPROACH back along their tools' Z, 1 cm apart: the tool on that
+    line (FK), each robot free of the table and itself and of the other robot at the exchange, every
+    pair of geometries checked (this file's own coal loop)."""
+    from gp_node.motions import APPROACH, line_from, preshape
+    from imap_robots.fingertip_placement import opened
+    robot, mesh, first, second = bar
+    giver, receiver = sides(bar, (0.0, 0.0, 0.0), (2.0, 0.0, np.pi))
+    obstacle, world = table()
+    out = exchange_configurations(mesh, giver, receiver, [obstacle], radius=1.0, keep=3, seed=5)
+    assert out.configurations
+    f = robot.finger_idx
+    for c in out.configurations:
+        for mover, still, fingers in ((c.receiver, c.giver, preshape), (c.giver, c.receiver, None)):
+            q = mover.copy()
+            q[f] = preshape(robot, q[f]) if fingers else opened(robot, q)[f]
+            tool = robot.frame_pose(q, "tool")
+            line = line_from(robot, q, -APPROACH * tool[:3, 2])
+            assert line is not None and len(line) >= 9
+            other = placed(robot, still)
+            for p in line:
+                back = tool[:3, 3] - robot.frame_pose(p, "tool")[:3, 3]
+                assert np.linalg.norm(np.cross(back, tool[:3, 2])) < 1e-3 and -1e-3 <= back @ tool[:3, 2] <= APPROACH + 1e-3
+                parts = placed(robot, p)
+                assert not robot.collisions(p) and not collide(parts, world) and not collide(parts, other)
 
 
 def test_robot_to_human_presents_the_object_in_front_of_the_human_in_reach(bar):

@@ -99,12 +99,14 @@ def test_an_object_no_two_hands_can_hold_falls_back_to_pick_and_place_near_the_r
         assert reply.success and reply.fallback, (reply.exception, reply.detail, "\n".join(
             f"{c.state} {c.flag} {c.seconds:.2f} {c.exception} {c.detail}" for c in reply.calls))
         # no two-hand hold: IGP_op finds no pair with the hands apart, or (the cube: two hands fit on it
-        # free-hand) neither grasp of its pair can pick it where it rests, under the other hand
+        # free-hand) neither grasp of its pairs (REPLANS + 1 of them) can pick it where it rests, under the other hand
         states = [c.state for c in reply.calls]
         i = states.index("fallback")
         assert states[0] == "double_grasp" and states[i + 1] == "placements", states
-        assert (not reply.calls[0].flag and "no_double_grasp" in reply.calls[0].exception) or \
-            states[1:i] == ["giver_grasp", "swap_grasps", "giver_grasp", "swap_grasps"], states
+        assert set(states[:i]) <= {"double_grasp", "giver_grasp", "swap_grasps", "another_pair"}, states
+        before = reply.calls[i - 1]
+        assert (before.state == "double_grasp" and "no_double_grasp" in before.exception) or \
+            (before.state == "another_pair" and not before.flag), states
         assert "kitchen_table" in reply.calls[i].detail          # the support nearest robot 2
         p = reply.final_pose.position
         assert 1.55 < p.y < 2.45 and abs(p.x) < 0.45 and not reply.held_by
@@ -112,10 +114,6 @@ def test_an_object_no_two_hands_can_hold_falls_back_to_pick_and_place_near_the_r
         assert not bad.success and bad.exception == "genom::bad_input"
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "issue 13 open: the hand-over's plan is not the same from run to run, and some runs end before the exchange: "
-    "gp::goal_in_collision, the straight approach at the goal (g_transit or r_transit) with a finger in the soup can "
-    "(IGP_op's free-hand grasps are not checked along their approach line). Passed alone three times in stop 23"))
 def test_an_abort_during_the_exchange_stops_both_robots_and_says_who_holds_the_object(client):
     """Abort while the receiver comes for the object the giver holds at the exchange configuration
     (Fig. 2.6): the reply is genom::interrupted, both robots are halted (both stop rows called) and

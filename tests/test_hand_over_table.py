@@ -107,6 +107,46 @@ def test_a_grasp_that_cannot_pick_it_where_it_rests_goes_to_the_receiver():
     assert ec.first.quality == 2.0 and ec.second.quality == 1.0   # the giver holds it with the second
 
 
+def test_a_pair_neither_grasp_of_which_picks_it_where_it_rests_is_planned_again_with_the_next_seed():
+    def answer(fake, client, req):
+        if client == "CT_op" and req.robot == "qarm" and req.seed == 1:     # the first pair: neither grasp
+            return _refused(fake, client, req, "gp::incompatible")
+        return _ok(fake, client, req)
+    fake = HandFake(answer)
+    assert _run(fake) == (None, "")
+    assert fake.states[:8] == ["double_grasp", "giver_grasp", "swap_grasps", "giver_grasp", "swap_grasps",
+                               "another_pair", "double_grasp", "giver_grasp"]
+    assert [r.seed for c, r in fake.requests if c == "IGP_op"] == [1, 2]
+    ec = next(r for c, r in fake.requests if c == "EC_op")
+    assert ec.first.quality == 1.0 and not fake.local.t.swapped and not fake.local.t.fallback   # the new pair as planned
+
+
+def test_a_pair_with_no_exchange_configuration_is_planned_again_before_the_fallback():
+    def answer(fake, client, req):
+        if client == "EC_op" and req.seed == 1:
+            return _refused(fake, client, req, "gp::no_exchange")
+        return _ok(fake, client, req)
+    fake = HandFake(answer)
+    assert _run(fake) == (None, "")
+    assert fake.states[:6] == ["double_grasp", "giver_grasp", "exchange", "another_pair", "double_grasp",
+                               "giver_grasp"]
+    assert [r.seed for c, r in fake.requests if c == "EC_op"] == [1, 2] and not fake.local.t.fallback
+
+
+def test_after_replans_pairs_no_grasp_picks_it_the_fallback_places_it():
+    from imap_node.hand_over import REPLANS
+
+    def answer(fake, client, req):
+        if client == "CT_op" and req.robot == "qarm" and req.grasp.object_id == "can" and not fake.local.t.fallback:
+            return _refused(fake, client, req, "gp::incompatible")
+        return _ok(fake, client, req)
+    fake = HandFake(answer)
+    _run(fake)
+    assert [c for c, _ in fake.requests].count("IGP_op") == REPLANS + 1
+    i = fake.states.index("fallback")
+    assert fake.states[i - 1] == "another_pair" and fake.local.t.fallback
+
+
 def test_a_placement_the_receiver_cannot_hold_it_at_is_followed_by_the_next():
     def answer(fake, client, req):
         if client == "SP_op":

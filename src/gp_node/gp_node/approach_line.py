@@ -20,7 +20,7 @@ from .hand_obstacles import COLLIDES, FREE, UNKNOWN
 from .motions import APPROACH, preshape
 from .reach import finger_joints
 
-SAMPLES = 5    # on the line, 2 cm apart: shorter than a finger along the tool's Z (no gap in the sweep)
+SAMPLES = 9    # on the line, 1 cm apart: the fingertips' radius (their spheres leave no gap in the sweep)
 
 
 def line_frames(frames: np.ndarray, distance: float = APPROACH, samples: int = SAMPLES) -> np.ndarray:

@@ -6,8 +6,10 @@ a bottle's body and neck, a mug's body and handle), two by two; then the inertia
 each of those parts (the pair across its length first, then the other two axes'), then the
 halves' own pairs, up to LEVELS (a convex bar: its two halves). For each pair of components the random
 grasp planner plans on each (frames from the component, contacts, quality and collisions of the
-whole object, hand alone: where the robots stand is decided later, by the exchange), and the pairs
-of grasps, best first by their lower quality, are checked hand against hand (coal). The first
+whole object, hand alone, checked along the straight approach it will make and opened there:
+where the robots stand is decided later, by the exchange), and the pairs
+of grasps, best first by their lower quality, are checked hand against hand (coal: closed, and
+each robot hand's way in and out past the other: Hands.apart). The first
 pair of hands apart is the answer; "if the planner finds a grasp for a second manipulator, a human
 will find it or even a better one". The second hand may be the human hand of 3.7.1 (human_hand).
 """
@@ -23,7 +25,7 @@ from imap_robots import params as P
 
 from imap_robots.human_hand import FINGER_RADIUS, FINGERS, HumanHand
 
-from . import decomposition, human_hand, lien_amato
+from . import approach_line, decomposition, human_hand, lien_amato
 from .planner import Counts, plan
 from .reach import HandChecker, finger_joints
 
@@ -59,8 +61,17 @@ class Hands:
         return [(shape, coal.Transform3s(p[:3, :3].copy(), p[:3, 3].copy())) for shape, p in zip(side.shapes, poses)]
 
     def apart(self, grasp_a, grasp_b) -> bool:
-        b = self._placed(self.sides[1], grasp_b)
-        return not any(collision.collides_any(sa, ta, b) for sa, ta in self._placed(self.sides[0], grasp_a))
+        """Closed on the object, the two hands do not touch; and each robot's hand passes the other,
+        closed there, on its way in (pre-shaped along its approach line: the receiver comes while the
+        giver holds) and its way out (opened, back along that line: the giver leaves the receiver
+        holding). Both ways for both hands: the machine may swap who gives."""
+        placed = [self._placed(side, g) for side, g in zip(self.sides, (grasp_a, grasp_b))]
+        if any(collision.collides_any(s, t, placed[1]) for s, t in placed[0]):
+            return False
+        return all(isinstance(side, HumanHand) or (
+            approach_line.line_free(side, g.frame, g.fingers, other)
+            and approach_line.release_free(side, g.frame, g.fingers, other))
+            for side, g, other in ((self.sides[0], grasp_a, placed[1]), (self.sides[1], grasp_b, placed[0])))
 
 
 def component_pairs(mesh, levels: int = LEVELS, threshold: float = 0.05):
@@ -122,8 +133,8 @@ def plan_double(robot_a, robot_b, obj, pose, obstacles=(), *, levels: int = LEVE
         tried += 1
         found = []
         for robot, part in ((robot_a, part_a), (robot_b, part_b)):
-            grasps, c = planner_of(robot)(robot, obj, pose, obstacles, free_hand=True, collect=CANDIDATES,
-                                          part=obj.part(part), **kw)
+            grasps, c = planner_of(robot)(robot, obj, pose, obstacles, free_hand=True, way_in=True,
+                                          collect=CANDIDATES, part=obj.part(part), **kw)
             counts.add(c)
             found.append(grasps)
             if not grasps:

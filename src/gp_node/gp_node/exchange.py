@@ -15,7 +15,10 @@ over a batch of samples:
 4. ranked by base travel (turn-drive-turn time) less the arms' manipulability (Yoshikawa), then
    checked in that order with coal: each robot with the object attached at its grasp against the
    world, itself and the object (but its own hand), then the two robots (the human's body, hand and
-   arm) against each other.
+   arm) against each other; then the straight motions the exchange executes (motions.ends): the
+   receiver robot's approach, pre-shaped, and the giver's retreat, opened, APPROACH m back along
+   their tools' Z, within reach and free of the world, themselves and the other standing at the
+   exchange (the hands against the object along those lines: IGP_op's way_in).
 The valid configurations are kept per scene in an ExchangeRoadmap (Fig. 2.8's learning phase) for
 the next request.
 """
@@ -29,8 +32,11 @@ import coal
 import numpy as np
 
 from imap_robots import pa10_ik
+from imap_robots.fingertip_placement import opened
 from imap_robots.human import Human
 from imap_robots.scene import Scene
+
+from .motions import APPROACH, line_from, preshape
 
 from .exchange_sampling import (ARM_REACH, close_chain, manipulability, sample_bases, sample_object_poses,  # noqa: F401
                                 travel_time, workspace)
@@ -86,11 +92,11 @@ class ExchangeConfiguration:
 class ExchangeCounts:
     sampled: int = 0
     outside_workspaces: int = 0      # the chains' workspace spheres do not meet (rectangle, I_z)
-    giver_unreachable: int = 0       # no IK solution within the joint limits, wrist unfolded
-    receiver_unreachable: int = 0
-    giver_collides: int = 0          # with the world, itself or the object (the human's body)
-    receiver_collides: int = 0
-    agents_collide: int = 0          # the giver with the receiver (the human's hand or arm)
+    giver_unreachable: int = 0       # no IK solution within the joint limits, wrist unfolded (or for
+    receiver_unreachable: int = 0    # the straight retreat / approach from there)
+    giver_collides: int = 0          # with the world, itself or the object (the human's body), at the
+    receiver_collides: int = 0       # exchange or on the straight retreat / approach
+    agents_collide: int = 0          # the giver with the receiver (the human's hand or arm), likewise
     unchecked: int = 0               # closed chains not collision-checked (enough were valid)
     valid: int = 0
     from_roadmap: int = 0
@@ -148,6 +154,9 @@ class Checker:
         self.scenes = [Scene(giver.agent, list(obstacles) + extra, attached=held(giver)),
                        None if receiver.human else Scene(receiver.agent, list(obstacles), attached=held(receiver))]
         self.data = [s and s.data() for s in self.scenes]
+        self.bare = [Scene(giver.agent, list(obstacles) + extra),        # the robots without the object
+                     None if receiver.human else Scene(receiver.agent, list(obstacles))]   # (the lines)
+        self.bare_data = [s and s.data() for s in self.bare]
         self.human = receiver.agent if receiver.human else None
         self.human_values = receiver.fingers if receiver.human else None   # the hand's, at its grasp
         self.robots = []
@@ -155,10 +164,11 @@ class Checker:
             shapes = [g.geometry for g in scene.robot.geom.geometryObjects]
             self.robots.append((shapes, bounding_spheres(shapes)))
 
-    def _placed(self, k):
+    def _placed(self, k, data=None):
         """The robot's own geometries (not the held object) as placed by the last check."""
         shapes, spheres = self.robots[k]
-        return shapes, spheres, np.array([self.data[k][1].oMg[i].homogeneous for i in range(len(shapes))])
+        data = data or self.data[k]
+        return shapes, spheres, np.array([data[1].oMg[i].homogeneous for i in range(len(shapes))])
 
     def refusal(self, q_giver, q_receiver, receiver_hand) -> str | None:
         """The name of the ExchangeCounts filter refusing the configuration, or None if it is free."""
@@ -171,7 +181,32 @@ class Checker:
             other = shapes, bounding_spheres(shapes), np.array(poses)
         else:
             other = self._placed(1)
-        return "agents_collide" if overlap(self._placed(0), other) else None
+        if overlap(self._placed(0), other):
+            return "agents_collide"
+        why = None if self.human else self._line_refusal(1, q_receiver, self._placed(0))
+        return why or self._line_refusal(0, q_giver, other)
+
+    def _line_refusal(self, k, q, other) -> str | None:
+        """The straight motion of robot k (0 the giver: its retreat, opened; 1 the receiver: its approach,
+        pre-shaped, from the pre-grasp with the hand opened) from q, APPROACH m back along its tool's Z:
+        within reach, free of the world and itself, and of the other agent's geometries `other` (as
+        `overlap` takes them) standing at the exchange."""
+        robot, who = self.bare[k].robot, ("giver", "receiver")[k]
+        f, q = robot.finger_idx, np.array(q, float)
+        q[f] = opened(robot, q)[f] if k == 0 else preshape(robot, q[f])
+        line = line_from(robot, q, -APPROACH * robot.frame_pose(q, "tool")[:3, 2])
+        if line is None:
+            return f"{who}_unreachable"
+        line = list(line)                   # from q itself: the hand pre-shaped or opened there
+        if k == 1:
+            line[-1] = line[-1].copy()
+            line[-1][f] = opened(robot, line[-1])[f]
+        for p in line:
+            if self.bare[k].collisions(p, self.bare_data[k]):
+                return f"{who}_collides"
+            if overlap(self._placed(k, self.bare_data[k]), other):
+                return "agents_collide"
+        return None
 
 
 def scene_key(mesh, giver: Side, receiver: Side, obstacles) -> str:

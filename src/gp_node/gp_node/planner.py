@@ -156,8 +156,8 @@ def candidates(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, 
 
 def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free_hand=False,
          seed: int = 0, collect: int = 20, friction: float = 0.5, time_budget: float = 0.0,
-         start=None, m: int = 8, later: bool = True, part: ObjectModel | None = None
-         ) -> tuple[list[Grasp], Counts]:
+         start=None, m: int = 8, later: bool = True, part: ObjectModel | None = None,
+         way_in: bool = False) -> tuple[list[Grasp], Counts]:
     """Grasps of `obj` at `object_pose` among `obstacles` [(name, v, f, pose)] (or their geometry
     built once: (name, obstacles.ObstacleGeometry, None, pose)), best first.
 
@@ -171,7 +171,11 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
     no first frame gave a force-closure grasp is left alone (too big or too small for the hand).
 
     `part` (ObjectModel.part): the frames come from that component of the object (Alg. 15); the
-    contacts, collisions and quality are still the whole object's."""
+    contacts, collisions and quality are still the whole object's.
+
+    `way_in` (free hand): the hand is checked along the approach line and opened there too, as the
+    whole robot's are (approach_line): the grasps a hand-over (IGP_op) or a regrasp (RG_op) will
+    execute by a straight approach, wherever the robot then stands."""
     t0 = time.perf_counter()
     counts = Counts()
     sec = dict.fromkeys(("generate", "force_closure", "quality", "collision", "reach"), 0.0)
@@ -219,7 +223,7 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
         ta = time.perf_counter()
         keep = np.flatnonzero(palm_clear(robot, hand, obj, pose, c.frames, concave))
         states = hand.obstacle_states(pose @ c.frames[keep], c.fingers[keep])
-        lines = np.full(len(keep), FREE) if free_hand else \
+        lines = np.full(len(keep), FREE) if free_hand and not way_in else \
             approach_line.line_states(hand, pose @ c.frames[keep], c.fingers[keep])   # the way in (executed)
         sec["collision"] += time.perf_counter() - ta
         for k, state, line in zip(keep, states, lines):
@@ -230,7 +234,7 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
             ta = time.perf_counter()
             frame = pose @ c.frames[k]
             way_in = hand.obstacles if line == UNKNOWN else hand.obstacles[:1]
-            free = hand.free(frame, c.fingers[k], obstacles=state == UNKNOWN) and (free_hand or (
+            free = hand.free(frame, c.fingers[k], obstacles=state == UNKNOWN) and ((free_hand and not way_in) or (
                 approach_line.line_free(hand, frame, c.fingers[k], way_in)
                 and approach_line.release_free(hand, frame, c.fingers[k], hand.obstacles[:1])))
             sec["collision"] += time.perf_counter() - ta

@@ -108,15 +108,6 @@ def spread(grasps: list[Grasp], n: int) -> list[Grasp]:
     return [g for turn in turns for g in turn if g is not None][:n]
 
 
-def _clear_way_in(robot, model, grasps: list[Grasp]) -> list[Grasp]:
-    """The grasps (object frame) whose pre-shaped hand passes the object itself on the way in, and
-    whose opened hand lets it go (approach_line, coal): where the object rests does not change that,
-    so it is decided once per set (the free-hand planner that made the set does not check the line)."""
-    hand = HandChecker(robot, [(model.bvh, collision.transform(np.eye(4)))])
-    return [g for g in grasps if approach_line.line_free(hand, g.frame, g.fingers, hand.obstacles)
-            and approach_line.release_free(hand, g.frame, g.fingers, hand.obstacles)]
-
-
 class Graph:
     """The manipulation graph of one object among fixed obstacles: SG_op's grasp set (object
     frame) and every node validated so far."""
@@ -124,8 +115,9 @@ class Graph:
     def __init__(self, robot, model, obstacles, seed: int = 0, set_size: int = SET_SIZE):
         """obstacles: [(name, vertices, faces, 4x4 pose)], the supports among them."""
         self.robot, self.model, self.seed = robot, model, seed
-        found, _ = plan_grasps(robot, model, np.eye(4), free_hand=True, collect=10 * set_size, seed=seed)
-        self.grasps = spread(_clear_way_in(robot, model, found), set_size)
+        found, _ = plan_grasps(robot, model, np.eye(4), free_hand=True, way_in=True, collect=10 * set_size,
+                               seed=seed)
+        self.grasps = spread(found, set_size)
         self.stable = sp.stable_placements(model.mesh, model.inertia.center)   # SP_op's resting faces
         self.frames = np.array([g.frame for g in self.grasps]).reshape(-1, 4, 4)
         self.fingers = [finger_joints(robot, g.fingers) for g in self.grasps]
@@ -160,7 +152,7 @@ class Graph:
         """(G,) per grasp, once per placement: the object there (RELEASE_HEIGHT above its rest, as
         CT_op holds it) is free of the obstacles (coal), the hand at the grasp is not in one (the
         planner's vectorised test), nor the pre-shaped hand along its approach line (approach_line:
-        the planes, then coal where they leave it undecided; the object itself: _clear_way_in)."""
+        the planes, then coal where they leave it undecided; the object itself: SG_op's way_in)."""
         lifted = pose.copy()
         lifted[2, 3] += RELEASE_HEIGHT
         others = [(g, collision.transform(p)) for _, g, _, p in self.geoms]

@@ -1,13 +1,14 @@
 """The hand-over machine (thesis 2.4, Fig. 2.6) as a table of stages, and the task's data.
 
-IGP_op gives two grasps on the object; CT_op the giver's whole configuration picking it where it
-rests with the first (else with the second, the receiver taking the first: a grasp near the support
-cannot pick it); EC_op the exchange configurations where the giver holds it with its grasp and the
-receiver with the other (both robots placed, both arms closed on the object). The giver picks it and
-carries it to the exchange; the receiver comes, closes its hand and is attached in ObjMod too (the
-two-hand hold); the giver opens, is detached and retreats; the receiver carries it to its target,
-if the request gives one. The rows of each robot call its own modules (robot 1: qarm, xarm, fingm;
-robot 2: qarm2, xarm2, fingm2), the gP and ObjMod requests name it (`robot`).
+IGP_op gives two grasps on the object; CT_op the giver's whole configuration picking it where it rests
+with the first (else with the second, the receiver taking the first: a grasp near the support cannot
+pick it; neither, or no exchange for the pair: IGP_op's next pair, the next seed, REPLANS times); EC_op
+the exchange configurations where the giver holds it with its grasp and the receiver with the other
+(both robots placed, both arms closed on the object). The giver picks it and carries it to the exchange;
+the receiver comes, closes its hand and is attached in ObjMod too (the two-hand hold); the giver opens,
+is detached and retreats; the receiver carries it to its target, if the request gives one. The rows of
+each robot call its own modules (robot 1: qarm, xarm, fingm; robot 2: qarm2, xarm2, fingm2), the gP and
+ObjMod requests name it (`robot`).
 
 To the human (receiver `human`, thesis 3.7.1): IGP_op's second grasp is the human hand's, EC_op puts
 it inside the human's reach in front of its body; the giver carries the object there and holds it
@@ -41,7 +42,7 @@ from .stages import Row
 HUMAN, HUMAN_HAND = "human", "human_hand"   # the human receiver (human_node) and its hand (thesis 3.7.1)
 HUMAN_RADIUS = 2.0          # m the giver's base may move for an exchange with the human (who stays where it is)
 HUMAN_GRASP_BUDGET = 150.0  # s of IGP_op to the human (both hands planned free of the object's surroundings)
-REPLANS = 2                 # IGP_op's pairs tried again to the human when the giver's does not pick the object
+REPLANS = 2                 # IGP_op's pairs tried again when neither grasp (to the human: the giver's) picks it
 HUMAN_WAIT = 330.0          # s the human may take to take the object (human_node's patience, 300 s, and a margin)
 EXCHANGE_BUDGET = 30.0     # s of EC_op (it samples two rounds of 1024 object poses at most)
 ROBOTS = ("qarm", "qarm2")  # robot k's instances: qarm, xarm, fingm, then <module>k (README "Two robots")
@@ -67,7 +68,7 @@ class HandTask(Task):
     swapped: bool = False              # the giver took IGP_op's second grasp (the first did not pick it)
     fallback: bool = False             # 2.2: no double grasp or no exchange: pick-and-place instead
     human_pose: Pose | None = None     # where the human receiver stands (/human/pose)
-    replans: int = 0                   # IGP_op's pairs planned again (to the human: _replan)
+    replans: int = 0                   # IGP_op's pairs planned again (_replan)
 
     def holders(self) -> list[str]:
         return list(self.obj().held_by)
@@ -113,10 +114,18 @@ def _receiver_grasp(t) -> Grasp:
     return g
 
 
+def _picked(t, reply):
+    """CT_op's pick configuration, and the giver's grasp as it will hold the object: the tool where CT_op
+    puts it (RELEASE_HEIGHT above IGP_op's frame), so that EC_op places the object where it will be."""
+    t.pick = reply.configuration
+    t.first = copy.deepcopy(t.first)
+    t.first.grasp_frame = reply.tool_frame
+
+
 def _swap(t):
     """CT_op refused the giver's grasp where the object rests: the giver takes the other one (once)."""
     if t.swapped:
-        return False, "neither grasp of the pair picks the object where it rests (RG_op would be needed)"
+        return False, "neither grasp of the pair picks the object where it rests"
     t.swapped, t.first, t.second = True, t.second, t.first
     return True, "the giver takes IGP_op's second grasp, the receiver the first"
 
@@ -127,12 +136,14 @@ def _presented(t, reply):
 
 
 def _replan(t):
-    """To the human, CT_op refused the giver's grasp where the object rests: the other is the human
-    hand's (a robot cannot take it), so IGP_op plans another pair (the next seed), REPLANS times at most."""
+    """CT_op refused the pair where the object rests (to the human: the giver's grasp; the other is the
+    human hand's, a robot cannot take it), or EC_op found no exchange for it: IGP_op plans another pair
+    (the next seed), REPLANS times at most; then the fallback."""
     if t.replans >= REPLANS:
-        return False, f"CT_op refused the giver's grasp of {REPLANS + 1} pairs where the object rests"
-    t.replans, t.seed = t.replans + 1, t.seed + 1
-    return True, f"IGP_op again (seed {t.seed}): the other grasp is the human hand's"
+        return False, (f"none of IGP_op's {REPLANS + 1} pairs both picks the object where it rests (CT_op) and "
+                       f"meets at an exchange configuration (EC_op)")
+    t.replans, t.seed, t.swapped = t.replans + 1, t.seed + 1, False
+    return True, f"IGP_op again (seed {t.seed})"
 
 
 def _may_carry(t):
@@ -199,12 +210,15 @@ def hand_over(giver: str = "qarm", receiver: str = "qarm2") -> tuple[Row, ...]:
                                                     second_end_effector=HUMAN_HAND if human else ""),
             take=_grasps, deadline=_planned(HUMAN_GRASP_BUDGET if human else GRASP_BUDGET)),
         Row("giver_grasp", "CT_op", "/gp/check_compatibility (the giver's grasp where it rests)", "exchange",
-            "swap_grasps", "CT_op", build=_giver_grasp, take=lambda t, rep: setattr(t, "pick", rep.configuration),
-            deadline=_fixed(CHECK)),
-        Row("swap_grasps", "choose", "(another pair to the human)" if human else "(the giver takes the other grasp)",
-            "double_grasp" if human else "giver_grasp", "fallback", build=_replan if human else _swap),
-        Row("exchange", "EC_op", "/gp/exchange_configurations", "g_transit", "fallback", "EC_op", build=_exchange,
-            take=_exchanges, deadline=_planned(EXCHANGE_BUDGET)),
+            "swap_grasps", "CT_op", build=_giver_grasp, take=_picked, deadline=_fixed(CHECK)),
+        *((Row("swap_grasps", "choose", "(another pair to the human)", "double_grasp", "fallback", build=_replan),)
+          if human else
+          (Row("swap_grasps", "choose", "(the giver takes the other grasp)", "giver_grasp", "another_pair",
+               build=_swap),
+           Row("another_pair", "choose", "(another pair: IGP_op again)", "double_grasp", "fallback",
+               build=_replan))),
+        Row("exchange", "EC_op", "/gp/exchange_configurations", "g_transit", "swap_grasps" if human else "another_pair",
+            "EC_op", build=_exchange, take=_exchanges, deadline=_planned(EXCHANGE_BUDGET)),
         Row("g_transit", "PP_op", "/gp/plan_path", "g_approach", "!imap::no_path", "PP_op",
             build=lambda t: _plan(t, robot=t.giver, goal=t.pick, approach=APPROACH), take=_path,
             deadline=_planned(PATH_BUDGET)),
