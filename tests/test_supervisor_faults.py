@@ -65,15 +65,13 @@ def _wait_for(states, task, state, timeout=120):
 
 @pytest.mark.parametrize("module, during", [
     ("qarm", "approach"),
-    pytest.param("xarm", "approach", marks=pytest.mark.xfail(strict=False, reason=(
-        "issue 14 open: failed in some runs (the task's reply late, or the next track_path to the respawned xarm "
-        "unanswered); passed in stop 22's CI and after stop 23's fix of the supervisor waiting CANCEL_WAIT for a "
-        "call to a module that died (watch.settled): to be removed once CI passes it twice"))),
+    ("xarm", "approach"),
     ("gp", "grasps")])
 def test_a_module_killed_during_a_pick_and_place_ends_it_with_module_lost_and_the_next_task_succeeds(
         client, tmp_path, module, during):
     """kill -9 of qarm or xarm while the arm moves to the can, of gP while it plans the grasps:
     imap::module_lost naming it within 10 s, `imap up` restarts it, the next task succeeds."""
+    from imap_interfaces.msg import GenomState
     from imap_interfaces.srv import PickAndPlace
     from sensor_msgs.msg import JointState
 
@@ -91,7 +89,7 @@ def test_a_module_killed_during_a_pick_and_place_ends_it_with_module_lost_and_th
             client.latest(JointState, "/qarm/state", timeout=60,   # the arm is on its way to the can
                           where=lambda m: np.abs(np.array(m.position) - q0).max() > 1e-3)
         os.kill(_pid(one, module), signal.SIGKILL)
-        killed = time.monotonic()
+        killed, killed_wall = time.monotonic(), time.time()
         reply = client.wait(task, 30)
         assert time.monotonic() - killed < 10.0
         assert not reply.success and reply.exception == "imap::module_lost", (reply.exception, reply.detail)
@@ -104,6 +102,10 @@ def test_a_module_killed_during_a_pick_and_place_ends_it_with_module_lost_and_th
         while not [p for n, p in re.findall(r"/(\w+) \(pid (\d+)", "".join(one.lines)) if int(p) != dead]:
             assert time.monotonic() < deadline, "".join(one.lines)
             time.sleep(0.05)
+        # the new process is up: its own genom_state (a user waits for the module to come back, as
+        # `imap up` prints it; the supervisor then waits RESTART_SETTLE before its first request to it)
+        client.latest(GenomState, f"/{module}/genom_state", timeout=120,
+                      where=lambda m: m.stamp.sec + 1e-9 * m.stamp.nanosec > killed_wall)
         again = client.call(PickAndPlace, "/imap/pick_and_place", timeout=300, object_id="soup_can",
                             support_id="kitchen_table", target=_pose(0.0, 1.75, 0.72), seed=1)
         assert again.exception != "genom::busy"

@@ -333,3 +333,32 @@ def test_a_module_that_died_before_the_task_began_is_not_lost_once_its_new_proce
     assert w.lost(fake, row, sent) == ""
     fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=7)])      # and it restarts
     assert w.lost(fake, row, sent) == "qarm"
+
+
+def test_a_request_waits_restart_settle_for_a_module_respawned_since_the_last_task(monkeypatch):
+    """xarm killed during a task, respawned before the next: the next task's watch (the module's memory
+    of the genom_states it heard) sees the new process and holds the first request to it RESTART_SETTLE
+    (the dead process's DDS endpoints may still be matched: a request then goes nowhere)."""
+    from imap_interfaces.msg import TaskInfo
+
+    clock = [1000.0]
+    monkeypatch.setattr(watch.time, "monotonic", lambda: clock[0])
+    heard = {}
+    inputs = {"life_xarm": GenomState(module="xarm", tasks=[TaskInfo(name="track", cycles=900)]),
+              "life_qarm": GenomState(module="qarm", tasks=[TaskInfo(name="servo", cycles=5000)])}
+    a = SimpleNamespace(read=inputs.get)
+    row = next(r for r in PICK_AND_PLACE if r.state == "approach")
+    clients = {c.name: c.service.split("/")[1].strip("{}") for c in component.clients}
+    first = watch.Watch(clients, {m: m for m in watch.MODULES}, heard)
+    assert not first.starting(a, row)                          # the task that saw xarm die
+    inputs["life_xarm"] = GenomState(module="xarm", tasks=[TaskInfo(name="track", cycles=3)])   # respawned
+    clock[0] += 30.0
+    second = watch.Watch(clients, {m: m for m in watch.MODULES}, heard)   # the next task
+    assert second.starting(a, row)
+    clock[0] += watch.RESTART_SETTLE / 2
+    inputs["life_xarm"] = GenomState(module="xarm", tasks=[TaskInfo(name="track", cycles=13)])
+    assert second.starting(a, row)                             # the same new process: still settling
+    clock[0] += watch.RESTART_SETTLE
+    assert not second.starting(a, row)
+    alone = watch.Watch(clients, {m: m for m in watch.MODULES})   # without the memory: nothing to compare
+    assert not alone.starting(a, row)

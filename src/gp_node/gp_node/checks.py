@@ -64,8 +64,25 @@ def check_placements(c):
     check_meshes(c.req)
 
 
+def joint_state(msg, robot_name: str, what: str) -> None:
+    """A request's joint state fits the robot of `robot_name` (an end effector's name: its robot
+    model): as many positions as names, each name once and the robot's (BadInput otherwise)."""
+    from imap_robots import load
+
+    names = list(msg.name)
+    if len(names) != len(msg.position):
+        raise BadInput(f"{what}: {len(names)} joint names but {len(msg.position)} positions")
+    if len(set(names)) != len(names):
+        raise BadInput(f"{what}: a joint named twice")
+    unknown = sorted(set(names) - set(load(robot_name or "gripper3").names))
+    if unknown:
+        raise BadInput(f"{what}: unknown joints {', '.join(map(repr, unknown[:5]))}")
+
+
 def check_compatibility(c):
-    known_end_effector(c.req.grasp.end_effector)
+    g = c.req.grasp
+    known_end_effector(g.end_effector)
+    joint_state(g.configuration, g.end_effector, "grasp.configuration")
 
 
 def check_path(c):
@@ -77,8 +94,8 @@ def check_path(c):
         raise BadInput("time_budget, depart, approach and lift must be >= 0")
     if not r.goal.name:
         raise BadInput("no goal configuration")
-    if len(r.goal.name) != len(r.goal.position) or len(r.start.name) != len(r.start.position):
-        raise BadInput("joint names and positions differ in length")
+    joint_state(r.goal, r.end_effector, "goal")
+    joint_state(r.start, r.end_effector, "start")
     check_meshes(r)
 
 

@@ -19,6 +19,7 @@ from imap_robots import Human, load
 from imap_robots.human_hand import HumanHand
 
 from . import robots
+from .checks import joint_state
 from .exchange import ExchangeRoadmap, Side, exchange_configurations as sample
 
 HUMAN, HUMAN_HAND = "human", "human_hand"
@@ -43,6 +44,8 @@ def check(c):
         hands = ("", "gripper3", "barrett") + ((HUMAN_HAND,) if which == "second" and r.receiver == HUMAN else ())
         if g.end_effector not in hands:
             raise BadInput(f"{which}: unknown end effector {g.end_effector!r} (one of {', '.join(hands[1:])})")
+        if g.end_effector != HUMAN_HAND:
+            joint_state(g.configuration, g.end_effector, f"{which}.configuration")
 
 
 def _side(a, instance, grasp, object_pose) -> Side:

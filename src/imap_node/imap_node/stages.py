@@ -60,6 +60,8 @@ def run(a, s, watch) -> str | Pause:
         lost = watch.lost(a, row)
         if lost:
             return give_up(a, s, row, "imap::module_lost", f"{lost} is lost (no sign of life): not sent", 0.0)
+        if watch.starting(a, row):
+            return Pause("step")
         req = row.build(t)
         try:
             future = a.call(row.client, req)

@@ -24,6 +24,8 @@ from imap_interfaces.srv import AbortActivity
 LOST_AFTER = 6.0       # s without a module's genom_state
 MOTION_MARGIN = 15.0   # s (wall clock) for the reply once the robot's clock has run the trajectory's duration
 CANCEL_WAIT = 15.0     # s an abandoned call may take to be listed by its module, aborted and end
+RESTART_SETTLE = 2.0   # s a respawned module is heard from before a request goes to it (its old process's
+                       # DDS endpoints may linger until their lease ends: a request then goes nowhere)
 MODULES = ("gp", "xarm", "fingm", "objmod", "qarm", "xarm2", "fingm2", "qarm2", "human")   # robot 2: <module>2
 DRIVES = {"xarm": ("qarm",), "fingm": ("qarm",), "xarm2": ("qarm2",), "fingm2": ("qarm2",)}   # they move a qarm
 
@@ -55,9 +57,11 @@ def duration(trajectory) -> float:
 class Watch:
     """Signs of life of the modules (`life_<module>` inputs) and deadlines of calls (`sent`, `overdue`)."""
 
-    def __init__(self, clients: dict[str, str], names: dict[str, str]):
+    def __init__(self, clients: dict[str, str], names: dict[str, str], heard: dict | None = None):
         self.clients = clients            # client -> the module parameter in its service ("gp")
         self.names = names                # module parameter -> instance name
+        self.heard = {} if heard is None else heard   # module -> (its latest genom_state, when a new process
+                                          # was first heard), kept by the module across tasks (`starting`)
         now = time.monotonic()
         self.seen = {m: (None, now) for m in MODULES}
         self.restarted = {}               # module -> when its genom_state showed a new process
@@ -81,6 +85,10 @@ class Watch:
                 if msg is None:
                     self.initial[m] = latest
                 self.seen[m] = (latest, now)
+                before, respawned = self.heard.get(m, (None, -1e9))
+                if before is not None and latest is not before and self._cycles(latest) < self._cycles(before):
+                    respawned = now
+                self.heard[m] = (latest, respawned)
 
     def silent(self, name: str) -> float:
         m = next(k for k, v in self.names.items() if v == name)
@@ -97,6 +105,13 @@ class Watch:
             if self._silent(m, now):
                 return self.names[m]
         return ""
+
+    def starting(self, a, row) -> bool:
+        """A module the row needs was heard from a new process (respawned) less than RESTART_SETTLE ago,
+        during this task or since the module's last: wait before sending."""
+        self._update(a)
+        module, now = self.clients[row.client], time.monotonic()
+        return any(now - self.heard.get(m, (None, -1e9))[1] < RESTART_SETTLE for m in (module,) + DRIVES.get(module, ()))
 
     def _silent(self, m: str, now: float) -> bool:
         """No sign of life of module m for LOST_AFTER while the others were heard from."""
