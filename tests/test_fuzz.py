@@ -26,6 +26,7 @@ DEADLINE = {"objmod": 15.0, "qarm": 60.0, "xarm": 60.0, "fingm": 60.0, "gp": 180
 UP_WAIT = 300.0
 POSTER_LAG = 10.0   # s a request's posters (a busy one's too) may still arrive after its reply (another writer
                     # than the reply's: DDS orders no two writers; a pick-and-place's last /fingm/state, 2 loaded cores)
+SLOW = 10.0   # s: a reply this late is printed with its request
 REFUSALS = {"genom::bad_input", "genom::busy"}   # refused before any work: nothing may change
 pytestmark = pytest.mark.timeout(1500)
 
@@ -170,6 +171,9 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
                 took = (arrived or [time.monotonic()])[0] - t0
                 assert took < limit, f"{name}: reply after {took:.1f} s > {limit} s to {fields}"
                 stats["slowest"][name] = max(stats["slowest"].get(name, 0.0), took)
+                if took > SLOW:   # named in the output (pytest -s): what to look at when the run is long
+                    print(f"fuzz: batch {k}: {name} took {took:.1f} s ({rep.exception or 'success'}): "
+                          f"{repr(fields)[:400]}", flush=True)
                 assert rep.exception != "genom::internal_error", (name, fields, rep.detail)
                 assert rep.success or rep.exception, (name, fields)
                 tally = stats["succeeded" if rep.success else "refused"]

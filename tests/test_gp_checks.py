@@ -38,3 +38,26 @@ def test_a_fitting_grasp_configuration_passes():
     ct.grasp.configuration = JointState(name=["finger_a", "finger_b"], position=[0.04, 0.04])
     checks.check_compatibility(_c(ct))
     checks.joint_state(JointState(), "barrett", "empty")          # nothing given: the planner's defaults
+
+
+def test_a_pose_far_outside_the_workspace_or_not_a_rotation_is_bad_input():
+    """The fuzz test's plan_double_grasp of a 5 cm tetrahedron at z = -3.8e16 m ran for minutes: at that
+    distance the millimetres of a grasp are lost to rounding."""
+    from geometry_msgs.msg import Point, Pose, Quaternion
+    from imap_interfaces.srv import PlanDoubleGrasp, PlanGrasp
+    from shape_msgs.msg import Mesh, MeshTriangle
+
+    tet = Mesh(vertices=[Point(), Point(x=0.05), Point(y=0.05), Point(z=0.05)],
+               triangles=[MeshTriangle(vertex_indices=t) for t in ([0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3])])
+    far = Pose(position=Point(z=-3.77e16), orientation=Quaternion(w=1.0))
+    with pytest.raises(BadInput, match="outside the workspace"):
+        checks.check_double(_c(PlanDoubleGrasp.Request(mesh=tet, pose=far, end_effector="barrett")))
+    skew = Pose(position=Point(x=1.0), orientation=Quaternion(x=1e-200, w=1e-200))
+    with pytest.raises(BadInput, match="not a unit quaternion"):
+        checks.check(_c(PlanGrasp.Request(mesh=tet, pose=skew)))
+    checks.check(_c(PlanGrasp.Request(mesh=tet, pose=Pose(position=Point(x=1.0)))))   # zero quaternion: identity
+    by_id = PlanGrasp.Request(object_id="soup_can", pose=far)    # the pose of an object by id is ObjMod's
+    checks.check(_c(by_id))
+    ct = CheckCompatibility.Request(object_id="can", target=far)
+    with pytest.raises(BadInput, match="target: position"):
+        checks.check_compatibility(_c(ct))

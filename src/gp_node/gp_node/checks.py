@@ -6,6 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from genom import BadInput, GenomError
+from imap_core.poses import pose_problem
 from imap_robots import params as P
 
 from .nonconvex import METHODS
@@ -20,11 +21,21 @@ def known_end_effector(name: str) -> None:
         raise BadInput(f"unknown end effector {name!r} (one of {', '.join(P.END_EFFECTORS)})")
 
 
+def pose(msg, what: str, zero_is_identity: bool = True) -> None:
+    """A request's pose within the workspace, with a unit quaternion (imap_core.poses.pose_problem)."""
+    p, q = msg.position, msg.orientation
+    why = pose_problem((p.x, p.y, p.z), (q.x, q.y, q.z, q.w), zero_is_identity)
+    if why:
+        raise BadInput(f"{what}: {why}")
+
+
 def object_given(r) -> None:
     if not r.object_id and not r.mesh.triangles and not len(r.triangles):
         raise BadInput("no object: give object_id or a mesh")
     check_meshes(r)
     flat_mesh(r)
+    if hasattr(r, "pose") and not r.object_id:
+        pose(r.pose, "pose")
 
 
 def check_meshes(r) -> None:
@@ -35,6 +46,8 @@ def check_meshes(r) -> None:
     if hasattr(r, "triangles"):   # the flat form
         meshes.append(("vertices/triangles", SimpleNamespace(triangles=range(len(r.triangles) // 3),
                                                              vertices=range(len(r.vertices) // 3))))
+    for k, o in enumerate(getattr(r, "obstacles", [])):
+        pose(o.pose, f"obstacles[{k}].pose")
     for what, m in meshes:
         if len(m.triangles) > MAX_FACES or len(m.vertices) > MAX_FACES:
             raise BadInput(f"{what}: {len(m.triangles)} triangles, {len(m.vertices)} vertices "
@@ -83,6 +96,8 @@ def check_compatibility(c):
     g = c.req.grasp
     known_end_effector(g.end_effector)
     joint_state(g.configuration, g.end_effector, "grasp.configuration")
+    pose(g.grasp_frame, "grasp.grasp_frame")
+    pose(c.req.target, "target")
 
 
 def check_path(c):
@@ -125,8 +140,7 @@ def check_regrasp(c):
         raise BadInput("no object_id")
     if r.time_budget < 0:
         raise BadInput("time_budget must be >= 0")
-    q, p = r.target.orientation, r.target.position
-    if abs(np.linalg.norm([q.x, q.y, q.z, q.w]) - 1) > 1e-3:
-        raise BadInput("target orientation is not a unit quaternion")
+    p = r.target.position
+    pose(r.target, "target", zero_is_identity=False)
     if not (p.x or p.y or p.z) and not r.support_id:
         raise BadInput("no goal: give a target pose or a support_id")

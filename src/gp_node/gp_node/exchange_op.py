@@ -19,7 +19,7 @@ from imap_robots import Human, load
 from imap_robots.human_hand import HumanHand
 
 from . import robots
-from .checks import joint_state
+from .checks import joint_state, pose
 from .exchange import ExchangeRoadmap, Side, exchange_configurations as sample
 
 HUMAN, HUMAN_HAND = "human", "human_hand"
@@ -46,6 +46,8 @@ def check(c):
             raise BadInput(f"{which}: unknown end effector {g.end_effector!r} (one of {', '.join(hands[1:])})")
         if g.end_effector != HUMAN_HAND:
             joint_state(g.configuration, g.end_effector, f"{which}.configuration")
+        pose(g.grasp_frame, f"{which}.grasp_frame")
+    pose(r.human, "human")
 
 
 def _side(a, instance, grasp, object_pose) -> Side:

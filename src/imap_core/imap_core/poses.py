@@ -5,6 +5,25 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+WORKSPACE = (100.0, 100.0, 10.0)   # m: |x|, |y|, |z| of any frame a request places in the world (issue 14)
+QUAT_TOL = 1e-3                    # |norm - 1| of an orientation quaternion
+
+
+def pose_problem(position, quaternion, zero_is_identity: bool = True) -> str:
+    """Why a request's pose cannot be used ("" if it can): its position outside WORKSPACE, or its
+    orientation not a unit quaternion (the all-zero one of a default message is the identity when
+    `zero_is_identity`). Far positions lose the millimetres of a grasp to rounding (1e16 m)."""
+    x, q = np.asarray(position, float), np.asarray(quaternion, float)
+    if not np.all(np.isfinite(x)) or np.any(np.abs(x) > WORKSPACE):
+        return (f"position {x.tolist()} outside the workspace |x|, |y| <= {WORKSPACE[0]:g} m, "
+                f"|z| <= {WORKSPACE[2]:g} m")
+    if zero_is_identity and not np.any(q):
+        return ""
+    norm = float(np.sqrt(np.sum(q * q))) if np.all(np.isfinite(q)) else float("nan")
+    if not abs(norm - 1.0) <= QUAT_TOL:
+        return f"orientation {q.tolist()} is not a unit quaternion (norm {norm:.6g})"
+    return ""
+
 
 def matrix(position, quaternion) -> np.ndarray:
     """The 4x4 pose; an all-zero quaternion (a default message) is the identity."""

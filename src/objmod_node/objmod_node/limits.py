@@ -16,14 +16,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from imap_core.poses import QUAT_TOL, WORKSPACE  # noqa: F401 (|x|, |y|, |z| of an object's frame in the world)
+
 from .errors import ObjmodError
 
-WORKSPACE = (100.0, 100.0, 10.0)   # m: |x|, |y|, |z| of an object's frame in the world
 MAX_EXTENT = 50.0                  # m: no vertex of an (scaled) object farther from its frame
 BOX_SIZE = (1e-3, 20.0)            # m: each side of a `box:` source
 SCALE = (1e-3, 100.0)              # a mesh's scale factor (0: 1)
 DENSITY = 1e5                      # kg/m^3 at most (osmium is 22,590; 0: the default)
-QUAT_TOL = 1e-3                    # |norm - 1| of an orientation quaternion
 ID = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,63}")   # object ids: 1-64 of these, no spaces
 MAX_SOURCE = 4096                  # characters of a source (a path) or a scene path
 
