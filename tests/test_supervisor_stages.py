@@ -362,3 +362,21 @@ def test_a_request_waits_restart_settle_for_a_module_respawned_since_the_last_ta
     assert not second.starting(a, row)
     alone = watch.Watch(clients, {m: m for m in watch.MODULES})   # without the memory: nothing to compare
     assert not alone.starting(a, row)
+
+
+def test_fixed_furniture_is_not_picked_nor_handed_over():
+    """The fuzz test's pick-and-place of the kitchen table ran 40 s to imap::timeout: refused at once."""
+    from genom import BadInput
+    from imap_interfaces.srv import HandOver
+    from imap_node import node
+
+    world = Objects(objects=[ObjectModel(id="kitchen_table", fixed=True, support=True), ObjectModel(id="soup_can")])
+    c = SimpleNamespace(req=PickAndPlace.Request(object_id="kitchen_table", support_id="living_table"),
+                        read={"objects": world}.get)
+    with pytest.raises(BadInput, match="kitchen_table is fixed furniture"):
+        node.check(c)
+    c.req = HandOver.Request(object_id="kitchen_table")
+    with pytest.raises(BadInput, match="fixed furniture"):
+        node.check_hand_over(c)
+    c.req = PickAndPlace.Request(object_id="soup_can", support_id="living_table")
+    node.check(c)

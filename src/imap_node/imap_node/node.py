@@ -53,10 +53,19 @@ def init(m):
     return SimpleNamespace(state=ImapState(), heard={})   # heard: the modules' genom_states across tasks (Watch)
 
 
+def _movable(c, object_id: str) -> None:
+    """Fixed furniture (a table, a shelf) is never picked nor handed over: refused before any work."""
+    world = c.read("objects")
+    fixed = next((o for o in getattr(world, "objects", []) if o.id == object_id and o.fixed), None)
+    if fixed is not None:
+        raise BadInput(f"{object_id} is fixed furniture{' (a support)' if fixed.support else ''}: it is not moved")
+
+
 def check(c):
     r = c.req
     if not r.object_id:
         raise BadInput("no object_id")
+    _movable(c, r.object_id)
     if r.end_effector not in ("", "gripper3", "barrett"):
         raise BadInput(f"unknown end effector {r.end_effector!r}")
     q = r.target.orientation
@@ -79,6 +88,7 @@ def check_hand_over(c):
     r = c.req
     if not r.object_id:
         raise BadInput("no object_id")
+    _movable(c, r.object_id)
     giver, receiver = r.giver or ho.ROBOTS[0], r.receiver or ho.ROBOTS[1]
     if giver not in ho.ROBOTS or receiver not in ho.ROBOTS + (ho.HUMAN,) or giver == receiver:
         raise BadInput(f"giver {giver!r}, receiver {receiver!r}: two of {', '.join(ho.ROBOTS)} (or the "
