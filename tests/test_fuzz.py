@@ -71,6 +71,16 @@ def _value(topic, msg):
     return serialize_message(msg)
 
 
+def _describe(msg) -> str:
+    """A changed poster, legibly: a trajectory's joints, points and duration; else its type."""
+    points = getattr(msg, "points", None)
+    if points is not None:
+        end = points[-1].time_from_start if points else None
+        return (f"{type(msg).__name__} {list(msg.joint_names)[:8]} {len(points)} points"
+                + (f", {end.sec + 1e-9 * end.nanosec:.2f} s" if end else "") + f" at {msg.header.stamp.sec}")
+    return type(msg).__name__
+
+
 class Busy:
     """A real request running in the background (the module is busy while the batch arrives)."""
 
@@ -147,7 +157,8 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
             assert all(time.monotonic() < b.deadline for b in busy), [b.name for b in busy]
             if k % 20 == 5 and not busy:
                 busy.append(_busy_request(k // 20, client))
-            before = {t: _value(t, m) for t, m in latest.copy().items() if t != "arrived"}   # (a callback may add one)
+            was = latest.copy()
+            before = {t: _value(t, m) for t, m in was.items() if t != "arrived"}   # (a callback may add one)
             sent = []
             for i, (name, srv, fields, writes) in enumerate(reqs):
                 c = clients[i % len(clients)]
@@ -187,8 +198,13 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
             # (the supervisor's /imap/state reports a task that began and failed: not a refusal's change)
             changed = {t for t in after if t in before and after[t] != before[t] and t not in changed_by
                        and t != "/imap/state"}
-            assert not changed, (changed, {t: (before[t], after[t]) for t in changed if t != "/gp/path"},
-                                 [(n, f) for n, f, *_ in sent])
+            if changed:
+                print("fuzz: changed", changed, {t: (_describe(was[t]), _describe(latest[t])) for t in changed},
+                      [b.name for b in busy], {t: round(now - at, 1) for t, at in stats["wrote"].items()},
+                      [(n, f.result().exception, repr(fl)[:300]) for n, fl, _, _, f, _ in sent], flush=True)
+            assert not changed, (changed, {t: (_describe(was[t]), _describe(latest[t])) for t in changed},
+                                 [(n, f) for n, f, *_ in sent], [b.name for b in busy],
+                                 {t: round(now - at, 1) for t, at in stats["wrote"].items()})
             dead = [n for n, p in pids.items() if not _alive(p)]
             assert not dead, (dead, "".join(graph.lines[-20:]))
 
