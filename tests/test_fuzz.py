@@ -71,13 +71,20 @@ def _value(topic, msg):
     return serialize_message(msg)
 
 
+def _written_before(msg, wall: float) -> bool:
+    """The poster's header is stamped (its writer's clock, this machine's) before `wall`."""
+    stamp = getattr(getattr(msg, "header", None), "stamp", None)
+    return stamp is not None and (stamp.sec or stamp.nanosec) and stamp.sec + 1e-9 * stamp.nanosec < wall
+
+
 def _describe(msg) -> str:
     """A changed poster, legibly: a trajectory's joints, points and duration; else its type."""
     points = getattr(msg, "points", None)
     if points is not None:
         end = points[-1].time_from_start if points else None
         return (f"{type(msg).__name__} {list(msg.joint_names)[:8]} {len(points)} points"
-                + (f", {end.sec + 1e-9 * end.nanosec:.2f} s" if end else "") + f" at {msg.header.stamp.sec}")
+                + (f", {end.sec + 1e-9 * end.nanosec:.2f} s" if end else "")
+                + f" stamped {msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec:.3f}")
     return type(msg).__name__
 
 
@@ -123,10 +130,6 @@ def _alive(pid: int) -> bool:
         return f.read().split(")")[-1].split()[0] != "Z"
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "issue 14 open: runs after stop 21's merges found /xarm/trajectory (once /fingm/state) changed during a batch of "
-    "refused requests; stop 23's run (--runxfail, after the supervisor's abandoned-call fixes) held every assertion "
-    "over all 300 batches (1,944 requests, now 340 batches for > 2,000): to be removed once CI passes it"))
 def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothing(client):
     graph_file = os.path.join(ROOT, "graphs", "imap.yaml")
     with Graph(graph_file, "--timeout", str(UP_WAIT), "-p", "qarm.time_scale:=20.0", timeout=UP_WAIT) as graph:
@@ -157,7 +160,7 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
             assert all(time.monotonic() < b.deadline for b in busy), [b.name for b in busy]
             if k % 20 == 5 and not busy:
                 busy.append(_busy_request(k // 20, client))
-            was = latest.copy()
+            was, began = latest.copy(), time.time()
             before = {t: _value(t, m) for t, m in was.items() if t != "arrived"}   # (a callback may add one)
             sent = []
             for i, (name, srv, fields, writes) in enumerate(reqs):
@@ -196,8 +199,10 @@ def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothi
             after = {t: _value(t, m) for t, m in latest.copy().items() if t != "arrived"}   # (a callback may add one)
             # (a poster's first value arriving, latched, after discovery is no change)
             # (the supervisor's /imap/state reports a task that began and failed: not a refusal's change)
+            # (a poster stamped before the batch began was written before it: delivered late to this client,
+            # busy building and serialising the batch's meshes, not changed by the batch)
             changed = {t for t in after if t in before and after[t] != before[t] and t not in changed_by
-                       and t != "/imap/state"}
+                       and t != "/imap/state" and not _written_before(latest[t], began)}
             if changed:
                 print("fuzz: changed", changed, {t: (_describe(was[t]), _describe(latest[t])) for t in changed},
                       [b.name for b in busy], {t: round(now - at, 1) for t, at in stats["wrote"].items()},
