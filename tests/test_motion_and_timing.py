@@ -101,3 +101,24 @@ def test_a_change_of_ik_branch_falls_back_to_joint_interpolation(path):
     p = plan(robot, np.array([configs[0], flipped]), robot.vmax, robot.amax)
     assert p.cartesian_segments == 0 and p.joint_segments == 1
     np.testing.assert_allclose(p.positions[-1], flipped, atol=1e-9)
+
+
+def test_a_short_straight_line_is_timed_in_closed_form_within_the_limits():
+    """A 2-point segment of 0.009 rad (the human hand-over's carry: toppra found it 'not controllable')
+    and a long one: rest to rest, every joint within MARGIN of its speed and acceleration limits, ending
+    at the goal; the triangle's and the trapezoid's durations by hand."""
+    import numpy as np
+
+    from xarm_node.timing import MARGIN, line_trajectory
+    vmax, amax = np.array([1.0, 2.0]), np.array([2.0, 2.0])
+    t, q, qd = line_trajectory(np.zeros(2), np.array([1.0, 0.5]), vmax, amax, 0.001)
+    ta = MARGIN * 1.0 / (MARGIN * 2.0)                       # joint 0 limits: cruise at 0.97 after 0.5 s
+    assert abs(t[-1] - (2 * ta + (1.0 - MARGIN * 2.0 * ta * ta) / (MARGIN * 1.0))) < 1e-9
+    np.testing.assert_allclose(q[-1], [1.0, 0.5]) and np.testing.assert_allclose(qd[[0, -1]], 0.0, atol=1e-9)
+    assert np.all(np.abs(qd) <= MARGIN * vmax + 1e-9)
+    assert np.all(np.abs(np.diff(qd, axis=0) / np.diff(t)[:, None]) <= MARGIN * amax + 1e-6)
+    a = np.array([1.325, -1.0309, 1.1085, 0.4947, -0.8402, -1.0976])
+    b = np.array([1.325, -1.0309, 1.1085, 0.4947, -0.8314, -1.0913])
+    t, q, qd = line_trajectory(a, b, np.full(6, 1.0), np.full(6, 2.0), 0.001)
+    assert abs(t[-1] - 2 * np.sqrt((b - a)[4] / (MARGIN * 2.0))) < 1e-6    # a triangle: it never cruises
+    np.testing.assert_allclose(q[-1], b)

@@ -18,7 +18,8 @@ over a batch of samples:
    arm) against each other; then the straight motions the exchange executes (motions.ends): the
    receiver robot's approach, pre-shaped, and the giver's retreat, opened, APPROACH m back along
    their tools' Z, within reach and free of the world, themselves and the other standing at the
-   exchange (the hands against the object along those lines: IGP_op's way_in).
+   exchange (the hands against the object along those lines: IGP_op's way_in), and the giver's
+   transfer coming down LIFT m onto the exchange with the object.
 The valid configurations are kept per scene in an ExchangeRoadmap (Fig. 2.8's learning phase) for
 the next request.
 """
@@ -36,7 +37,7 @@ from imap_robots.fingertip_placement import opened
 from imap_robots.human import Human
 from imap_robots.scene import Scene
 
-from .motions import APPROACH, line_from, preshape
+from .motions import APPROACH, LIFT, line_from, preshape
 
 from .exchange_sampling import (ARM_REACH, close_chain, manipulability, sample_bases, sample_object_poses,  # noqa: F401
                                 travel_time, workspace)
@@ -44,7 +45,7 @@ from .exchange_sampling import (ARM_REACH, close_chain, manipulability, sample_b
 W_REF = pa10_ik.A2 * pa10_ik.D4 * ARM_REACH  # |det J| scale of the PA10 (its best is about this)
 MANIPULABILITY_WEIGHT = 2.0                  # s of base travel a unit of min(w) / W_REF is worth
 BATCH = 1024                                 # samples of q_P per round
-ROUNDS = 2                                   # rounds before giving up
+ROUNDS = 4                                   # rounds before giving up
 
 
 @dataclass
@@ -184,7 +185,15 @@ class Checker:
         if overlap(self._placed(0), other):
             return "agents_collide"
         why = None if self.human else self._line_refusal(1, q_receiver, self._placed(0))
-        return why or self._line_refusal(0, q_giver, other)
+        return why or self._line_refusal(0, q_giver, other) or self._lift_refusal(q_giver)
+
+    def _lift_refusal(self, q) -> str | None:
+        """The giver's transfer comes down LIFT m onto the exchange configuration (motions.ends, holding
+        the object): that line within reach and free of the world and itself, with the object."""
+        line = line_from(self.scenes[0].robot, q, np.array([0.0, 0.0, LIFT]))
+        if line is None:
+            return "giver_unreachable"
+        return "giver_collides" if any(self.scenes[0].collisions(p, self.data[0]) for p in line[1:]) else None
 
     def _line_refusal(self, k, q, other) -> str | None:
         """The straight motion of robot k (0 the giver: its retreat, opened; 1 the receiver: its approach,

@@ -44,7 +44,7 @@ HUMAN_RADIUS = 2.0          # m the giver's base may move for an exchange with t
 HUMAN_GRASP_BUDGET = 150.0  # s of IGP_op to the human (both hands planned free of the object's surroundings)
 REPLANS = 2                 # IGP_op's pairs tried again when neither grasp (to the human: the giver's) picks it
 HUMAN_WAIT = 330.0          # s the human may take to take the object (human_node's patience, 300 s, and a margin)
-EXCHANGE_BUDGET = 30.0     # s of EC_op (it samples two rounds of 1024 object poses at most)
+EXCHANGE_BUDGET = 30.0     # s of EC_op (it samples four rounds of 1024 object poses at most)
 ROBOTS = ("qarm", "qarm2")  # robot k's instances: qarm, xarm, fingm, then <module>k (README "Two robots")
 
 
