@@ -226,7 +226,7 @@ def test_the_request_is_checked_before_anything_moves():
     from imap_node.node import check_hand_over
 
     def check(**fields):
-        check_hand_over(SimpleNamespace(req=HandOver.Request(**fields)))
+        check_hand_over(SimpleNamespace(req=HandOver.Request(**fields), read=lambda name: None))
 
     check(object_id="can")                                       # qarm -> qarm2 by default
     check(object_id="can", giver="qarm2", receiver="qarm", support_id="kitchen_table")

@@ -184,6 +184,7 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
     found = []                                      # (candidate, configuration)
     source = obj if part is None else part
     rng = np.random.default_rng(seed)
+    check_lines = not free_hand or way_in            # the approach line and the release (approach_line)
     batches = candidate_batches(robot, source, rng=rng)
     down = np.linalg.inv(pose[:3, :3]) @ np.array([0.0, 0.0, -1.0])
     first = True
@@ -223,7 +224,7 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
         ta = time.perf_counter()
         keep = np.flatnonzero(palm_clear(robot, hand, obj, pose, c.frames, concave))
         states = hand.obstacle_states(pose @ c.frames[keep], c.fingers[keep])
-        lines = np.full(len(keep), FREE) if free_hand and not way_in else \
+        lines = np.full(len(keep), FREE) if not check_lines else \
             approach_line.line_states(hand, pose @ c.frames[keep], c.fingers[keep])   # the way in (executed)
         sec["collision"] += time.perf_counter() - ta
         for k, state, line in zip(keep, states, lines):
@@ -233,9 +234,9 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
                 continue
             ta = time.perf_counter()
             frame = pose @ c.frames[k]
-            way_in = hand.obstacles if line == UNKNOWN else hand.obstacles[:1]
-            free = hand.free(frame, c.fingers[k], obstacles=state == UNKNOWN) and ((free_hand and not way_in) or (
-                approach_line.line_free(hand, frame, c.fingers[k], way_in)
+            along = hand.obstacles if line == UNKNOWN else hand.obstacles[:1]
+            free = hand.free(frame, c.fingers[k], obstacles=state == UNKNOWN) and (not check_lines or (
+                approach_line.line_free(hand, frame, c.fingers[k], along)
                 and approach_line.release_free(hand, frame, c.fingers[k], hand.obstacles[:1])))
             sec["collision"] += time.perf_counter() - ta
             if not free:

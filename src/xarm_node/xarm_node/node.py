@@ -65,7 +65,7 @@ def to_trajectory(robot, p) -> JointTrajectory:
 
 def start(a):
     ids, robot = a.ids, a.ids.robot
-    state = a.read("state")
+    state = a.expect("state")   # a respawned xarm may not have qarm's latched state yet: wait for it
     if state is None:
         raise GenomError("xarm::no_robot_state", "nothing received on the qarm state poster yet")
     current = convert.configuration(robot, state)
