@@ -88,7 +88,7 @@ def hand_over(name, mesh, scene, seed, obj):
             held = Scene(robot, fixed + link_obstacles(robot, q2, "qarm2"),
                          attached=("object", mesh.vertices, mesh.faces, np.linalg.inv(in_obj[0])))
             pick, tool = placing_configuration(robot, held, in_obj[0], pose, fingers[0], seed=seed + replan,
-                                               start_base=q1[robot.base_idx])
+                                               start_base=q1[robot.base_idx], approach=motions.APPROACH)
             if pick is not None:
                 in_obj[0] = np.linalg.inv(pose) @ tool      # the grasp as held: CT_op's tool (the machine's _picked)
                 break

@@ -20,7 +20,8 @@ from .hand_obstacles import COLLIDES, FREE, UNKNOWN
 from .motions import APPROACH, preshape
 from .reach import finger_joints
 
-SAMPLES = 9    # on the line, 1 cm apart: the fingertips' radius (their spheres leave no gap in the sweep)
+FINE = 9       # 1 cm apart (the fingertips' radius): the free hand's way in (IGP_op, RG_op: way_in)
+SAMPLES = 5    # 2 cm apart: the whole robot's SG_op (a fingertip sphere may pass between two: FINE is exact)
 
 
 def line_frames(frames: np.ndarray, distance: float = APPROACH, samples: int = SAMPLES) -> np.ndarray:
@@ -36,33 +37,33 @@ def preshaped(robot, fingers: np.ndarray) -> np.ndarray:
     return np.array([preshape(robot, finger_joints(robot, f)) for f in np.asarray(fingers, float)])
 
 
-def line_states(hand, frames_world: np.ndarray, fingers: np.ndarray) -> np.ndarray:
+def line_states(hand, frames_world: np.ndarray, fingers: np.ndarray, samples: int = SAMPLES) -> np.ndarray:
     """(N,) COLLIDES / UNKNOWN / FREE: the pre-shaped hand (reach.HandChecker `hand`) at every sample
     of the lines against the obstacles' planes (not the object), all candidates and samples at once."""
     n = len(frames_world)
     if hand.linear is None or not n:
         return np.full(n, UNKNOWN)
     rel = hand.placements(preshaped(hand.robot, fingers))                       # (N, G, 4, 4)
-    poses = np.einsum("nsij,ngjk->nsgik", line_frames(frames_world), rel)
+    poses = np.einsum("nsij,ngjk->nsgik", line_frames(frames_world, samples=samples), rel)
     states = hand.convex.states(hand.shapes, poses.reshape(-1, *poses.shape[2:])).reshape(n, -1)
     return np.where((states == COLLIDES).any(1), COLLIDES, np.where((states == FREE).all(1), FREE, UNKNOWN))
 
 
-def line_free(hand, frame_world: np.ndarray, fingers: np.ndarray, others) -> bool:
+def line_free(hand, frame_world: np.ndarray, fingers: np.ndarray, others, samples: int = SAMPLES) -> bool:
     """coal: the pre-shaped hand at no sample of the line touches one of `others` [(coal geometry,
     coal transform)] (the object, the obstacles the planes left undecided)."""
-    return _line_clear(hand, frame_world, preshaped(hand.robot, np.asarray(fingers, float)[None])[0], others)
+    return _line_clear(hand, frame_world, preshaped(hand.robot, np.asarray(fingers, float)[None])[0], others, samples)
 
 
-def release_free(hand, frame_world: np.ndarray, fingers: np.ndarray, obj) -> bool:
+def release_free(hand, frame_world: np.ndarray, fingers: np.ndarray, obj, samples: int = SAMPLES) -> bool:
     """coal: the hand opened at the grasp (fingm's open, to let go) and along the line (PP_op's retreat
     departs back along the tool's Z) does not touch the object `obj` [(coal geometry, coal transform)]:
     a Barrett hand whose wide-open fingers would stand in a mug's wall could take it, not let it go."""
     robot = hand.robot
     q = robot.neutral()
     q[robot.finger_idx] = finger_joints(robot, np.asarray(fingers, float))
-    return _line_clear(hand, frame_world, opened(robot, q)[robot.finger_idx], obj)
+    return _line_clear(hand, frame_world, opened(robot, q)[robot.finger_idx], obj, samples)
 
 
-def _line_clear(hand, frame_world, joints, others) -> bool:
-    return not any(hand.hits(f, joints, others) for f in line_frames(np.asarray(frame_world)[None])[0])
+def _line_clear(hand, frame_world, joints, others, samples: int = SAMPLES) -> bool:
+    return not any(hand.hits(f, joints, others) for f in line_frames(np.asarray(frame_world)[None], samples=samples)[0])

@@ -160,8 +160,10 @@ def check_compatibility(a):
     scene = Scene(robot, [(k, o.solid, None, o.pose) for k, o in objs.items()],
                   attached=(r.object_id, held.bvh, None, np.linalg.inv(grasp_in_object)))
     start_base = inputs.current(a, robot)[robot.base_idx] if inputs.state(a) is not None else None
-    q, tool = placing_configuration(robot, scene, grasp_in_object, convert.pose_matrix(r.target),
-                                    q_grasp[robot.finger_idx], seed=r.seed, start_base=start_base)
+    target = convert.pose_matrix(r.target)
+    picking = np.allclose(target, held.pose, atol=1e-6)    # where it rests: the hand comes in along its Z
+    q, tool = placing_configuration(robot, scene, grasp_in_object, target, q_grasp[robot.finger_idx], seed=r.seed,
+                                    start_base=start_base, approach=motions.APPROACH if picking else 0.0)
     a.rep.tool_frame = convert.pose_msg(tool)
     if q is None:
         raise GenomError("gp::incompatible", f"no collision-free robot configuration holds "

@@ -6,8 +6,8 @@ when a collision-free whole-robot configuration holds the tool there: base place
 the grasp reachable zone (reach.base_placements), the PA10's analytic IK batched over them, and the
 scene checked with the object attached to the hand (imap_robots.scene) a few millimetres above its
 support (it is released from there), and the straight segments at it free too: the object lowered
-LIFT m onto its support (PP_op's lowering, motions.ends), and the tool APPROACH m back along its Z
-(the straight approach that picks the object there, the retreat once it is placed: motions.ends),
+LIFT m onto its support (PP_op's lowering, motions.ends), and, for a pick where the object rests
+(`approach`: the hand-over's CT_op), the tool APPROACH m back along its Z (the straight approach),
 each within reach and clear (the held object counted with the hand all along: conservative).
 """
 from __future__ import annotations
@@ -22,7 +22,7 @@ RELEASE_HEIGHT = 0.003   # m above the support when the hand opens
 
 def placing_configuration(robot, scene, grasp_in_object: np.ndarray, target: np.ndarray, fingers,
                           seed: int = 0, start_base=None, count: int = 48, lowering: float = LIFT,
-                          approach: float = APPROACH):
+                          approach: float = 0.0):
     """(configuration, tool frame) holding the object at `target` (4x4 world), or (None, tool).
 
     `scene` carries the held object attached at the grasp; `fingers` are the finger joint values;

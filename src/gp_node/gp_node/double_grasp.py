@@ -69,8 +69,8 @@ class Hands:
         if any(collision.collides_any(s, t, placed[1]) for s, t in placed[0]):
             return False
         return all(isinstance(side, HumanHand) or (
-            approach_line.line_free(side, g.frame, g.fingers, other)
-            and approach_line.release_free(side, g.frame, g.fingers, other))
+            approach_line.line_free(side, g.frame, g.fingers, other, approach_line.FINE)
+            and approach_line.release_free(side, g.frame, g.fingers, other, approach_line.FINE))
             for side, g, other in ((self.sides[0], grasp_a, placed[1]), (self.sides[1], grasp_b, placed[0])))
 
 

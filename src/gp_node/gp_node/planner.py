@@ -185,6 +185,7 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
     source = obj if part is None else part
     rng = np.random.default_rng(seed)
     check_lines = not free_hand or way_in            # the approach line and the release (approach_line)
+    samples = approach_line.FINE if free_hand else approach_line.SAMPLES
     batches = candidate_batches(robot, source, rng=rng)
     down = np.linalg.inv(pose[:3, :3]) @ np.array([0.0, 0.0, -1.0])
     first = True
@@ -225,7 +226,7 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
         keep = np.flatnonzero(palm_clear(robot, hand, obj, pose, c.frames, concave))
         states = hand.obstacle_states(pose @ c.frames[keep], c.fingers[keep])
         lines = np.full(len(keep), FREE) if not check_lines else \
-            approach_line.line_states(hand, pose @ c.frames[keep], c.fingers[keep])   # the way in (executed)
+            approach_line.line_states(hand, pose @ c.frames[keep], c.fingers[keep], samples)   # the way in (executed)
         sec["collision"] += time.perf_counter() - ta
         for k, state, line in zip(keep, states, lines):
             if time_budget and time.perf_counter() - t0 > time_budget:
@@ -236,8 +237,8 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
             frame = pose @ c.frames[k]
             along = hand.obstacles if line == UNKNOWN else hand.obstacles[:1]
             free = hand.free(frame, c.fingers[k], obstacles=state == UNKNOWN) and (not check_lines or (
-                approach_line.line_free(hand, frame, c.fingers[k], along)
-                and approach_line.release_free(hand, frame, c.fingers[k], hand.obstacles[:1])))
+                approach_line.line_free(hand, frame, c.fingers[k], along, samples)
+                and approach_line.release_free(hand, frame, c.fingers[k], hand.obstacles[:1], samples)))
             sec["collision"] += time.perf_counter() - ta
             if not free:
                 continue
