@@ -20,7 +20,7 @@ from .hand_obstacles import COLLIDES, FREE, UNKNOWN
 from .motions import APPROACH, preshape
 from .reach import finger_joints
 
-FINE = 9       # 1 cm apart (the fingertips' radius): the free hand's way in (IGP_op, RG_op: way_in)
+FINE = 9       # 1 cm apart (the fingertips' radius): IGP_op's hands (way_in, Hands.apart)
 SAMPLES = 5    # 2 cm apart: the whole robot's SG_op (a fingertip sphere may pass between two: FINE is exact)
 
 

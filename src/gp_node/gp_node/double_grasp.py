@@ -133,7 +133,7 @@ def plan_double(robot_a, robot_b, obj, pose, obstacles=(), *, levels: int = LEVE
         tried += 1
         found = []
         for robot, part in ((robot_a, part_a), (robot_b, part_b)):
-            grasps, c = planner_of(robot)(robot, obj, pose, obstacles, free_hand=True, way_in=True,
+            grasps, c = planner_of(robot)(robot, obj, pose, obstacles, free_hand=True, way_in=approach_line.FINE,
                                           collect=CANDIDATES, part=obj.part(part), **kw)
             counts.add(c)
             found.append(grasps)

@@ -157,7 +157,7 @@ def candidates(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, 
 def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free_hand=False,
          seed: int = 0, collect: int = 20, friction: float = 0.5, time_budget: float = 0.0,
          start=None, m: int = 8, later: bool = True, part: ObjectModel | None = None,
-         way_in: bool = False) -> tuple[list[Grasp], Counts]:
+         way_in: int = 0) -> tuple[list[Grasp], Counts]:
     """Grasps of `obj` at `object_pose` among `obstacles` [(name, v, f, pose)] (or their geometry
     built once: (name, obstacles.ObstacleGeometry, None, pose)), best first.
 
@@ -173,9 +173,9 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
     `part` (ObjectModel.part): the frames come from that component of the object (Alg. 15); the
     contacts, collisions and quality are still the whole object's.
 
-    `way_in` (free hand): the hand is checked along the approach line and opened there too, as the
-    whole robot's are (approach_line): the grasps a hand-over (IGP_op) or a regrasp (RG_op) will
-    execute by a straight approach, wherever the robot then stands."""
+    `way_in` (free hand): the hand is checked at that many samples of the approach line and opened
+    there too, as the whole robot's are (approach_line): the grasps a hand-over (IGP_op: FINE) or a
+    regrasp (RG_op: SAMPLES) will execute by a straight approach, wherever the robot then stands."""
     t0 = time.perf_counter()
     counts = Counts()
     sec = dict.fromkeys(("generate", "force_closure", "quality", "collision", "reach"), 0.0)
@@ -185,7 +185,7 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
     source = obj if part is None else part
     rng = np.random.default_rng(seed)
     check_lines = not free_hand or way_in            # the approach line and the release (approach_line)
-    samples = approach_line.FINE if free_hand else approach_line.SAMPLES
+    samples = way_in if free_hand else approach_line.SAMPLES
     batches = candidate_batches(robot, source, rng=rng)
     down = np.linalg.inv(pose[:3, :3]) @ np.array([0.0, 0.0, -1.0])
     first = True

@@ -115,8 +115,8 @@ class Graph:
     def __init__(self, robot, model, obstacles, seed: int = 0, set_size: int = SET_SIZE):
         """obstacles: [(name, vertices, faces, 4x4 pose)], the supports among them."""
         self.robot, self.model, self.seed = robot, model, seed
-        found, _ = plan_grasps(robot, model, np.eye(4), free_hand=True, way_in=True, collect=10 * set_size,
-                               seed=seed)
+        found, _ = plan_grasps(robot, model, np.eye(4), free_hand=True, way_in=approach_line.SAMPLES,
+                               collect=10 * set_size, seed=seed)
         self.grasps = spread(found, set_size)
         self.stable = sp.stable_placements(model.mesh, model.inertia.center)   # SP_op's resting faces
         self.frames = np.array([g.frame for g in self.grasps]).reshape(-1, 4, 4)
