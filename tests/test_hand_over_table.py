@@ -66,6 +66,13 @@ def _refused(fake, client, req, exception):
     return next(c.type for c in CLIENTS if c.name == client).Response(success=False, exception=exception)
 
 
+def _refusing(client: str, exception: str, when=lambda fake, req: True):
+    """An answer that refuses `client`'s requests for which `when(fake, req)` holds, and grants the others."""
+    def answer(fake, c, req):
+        return _refused(fake, c, req, exception) if c == client and when(fake, req) else _ok(fake, c, req)
+    return answer
+
+
 def _to_human(answer=_ok):
     fake = HandFake(answer, receiver="human", support_id="")
     fake.local.t.human_pose = _pose(2.3, 1.0, 0.0)
@@ -96,11 +103,8 @@ def test_robot_to_robot_runs_each_robot_s_rows_on_its_own_modules_and_the_giver_
 
 
 def test_a_grasp_that_cannot_pick_it_where_it_rests_goes_to_the_receiver():
-    def answer(fake, client, req):
-        if client == "CT_op" and req.grasp.quality == 1.0 and req.robot == "qarm":
-            return _refused(fake, client, req, "gp::incompatible")
-        return _ok(fake, client, req)
-    fake = HandFake(answer)
+    fake = HandFake(_refusing("CT_op", "gp::incompatible",
+                              lambda fake, req: req.grasp.quality == 1.0 and req.robot == "qarm"))
     assert _run(fake) == (None, "")
     assert fake.states[:5] == ["double_grasp", "giver_grasp", "swap_grasps", "giver_grasp", "exchange"]
     ec = next(r for c, r in fake.requests if c == "EC_op")
@@ -108,11 +112,8 @@ def test_a_grasp_that_cannot_pick_it_where_it_rests_goes_to_the_receiver():
 
 
 def test_a_pair_neither_grasp_of_which_picks_it_where_it_rests_is_planned_again_with_the_next_seed():
-    def answer(fake, client, req):
-        if client == "CT_op" and req.robot == "qarm" and req.seed == 1:     # the first pair: neither grasp
-            return _refused(fake, client, req, "gp::incompatible")
-        return _ok(fake, client, req)
-    fake = HandFake(answer)
+    fake = HandFake(_refusing("CT_op", "gp::incompatible",     # the first pair: neither grasp
+                              lambda fake, req: req.robot == "qarm" and req.seed == 1))
     assert _run(fake) == (None, "")
     assert fake.states[:8] == ["double_grasp", "giver_grasp", "swap_grasps", "giver_grasp", "swap_grasps",
                                "another_pair", "double_grasp", "giver_grasp"]
@@ -122,11 +123,7 @@ def test_a_pair_neither_grasp_of_which_picks_it_where_it_rests_is_planned_again_
 
 
 def test_a_pair_with_no_exchange_configuration_is_planned_again_before_the_fallback():
-    def answer(fake, client, req):
-        if client == "EC_op" and req.seed == 1:
-            return _refused(fake, client, req, "gp::no_exchange")
-        return _ok(fake, client, req)
-    fake = HandFake(answer)
+    fake = HandFake(_refusing("EC_op", "gp::no_exchange", lambda fake, req: req.seed == 1))
     assert _run(fake) == (None, "")
     assert fake.states[:6] == ["double_grasp", "giver_grasp", "exchange", "another_pair", "double_grasp",
                                "giver_grasp"]
@@ -136,11 +133,8 @@ def test_a_pair_with_no_exchange_configuration_is_planned_again_before_the_fallb
 def test_after_replans_pairs_no_grasp_picks_it_the_fallback_places_it():
     from imap_node.hand_over import REPLANS
 
-    def answer(fake, client, req):
-        if client == "CT_op" and req.robot == "qarm" and req.grasp.object_id == "can" and not fake.local.t.fallback:
-            return _refused(fake, client, req, "gp::incompatible")
-        return _ok(fake, client, req)
-    fake = HandFake(answer)
+    fake = HandFake(_refusing("CT_op", "gp::incompatible", lambda fake, req: req.robot == "qarm"
+                              and req.grasp.object_id == "can" and not fake.local.t.fallback))
     _run(fake)
     assert [c for c, _ in fake.requests].count("IGP_op") == REPLANS + 1
     i = fake.states.index("fallback")
@@ -259,11 +253,7 @@ def test_to_the_human_the_giver_holds_it_until_the_human_took_it_then_lets_go():
 
 
 def test_not_taken_by_the_human_ends_with_the_giver_holding_it():
-    def answer(fake, client, req):
-        if client == "receive":
-            return _refused(fake, client, req, "human::not_taken")
-        return _ok(fake, client, req)
-    fake = _to_human(answer)
+    fake = _to_human(_refusing("receive", "human::not_taken"))
     name, detail = _run(fake)
     assert name == "imap::not_taken" and "can is held by qarm" in detail
     assert "open" not in [c for c, _ in fake.requests]
@@ -280,11 +270,7 @@ def test_the_human_receiver_table_is_closed():
 
 
 def test_to_the_human_a_giver_grasp_that_cannot_pick_it_asks_igp_op_for_another_pair():
-    def answer(fake, client, req):
-        if client == "CT_op" and req.seed == 1:
-            return _refused(fake, client, req, "gp::incompatible")
-        return _ok(fake, client, req)
-    fake = _to_human(answer)
+    fake = _to_human(_refusing("CT_op", "gp::incompatible", lambda fake, req: req.seed == 1))
     assert _run(fake) == (None, "")
     assert fake.states[:5] == ["double_grasp", "giver_grasp", "swap_grasps", "double_grasp", "giver_grasp"]
     seeds = [r.seed for c, r in fake.requests if c == "IGP_op"]

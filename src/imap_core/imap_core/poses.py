@@ -2,6 +2,8 @@
 order of geometry_msgs/Quaternion and scipy)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -9,20 +11,35 @@ WORKSPACE = (100.0, 100.0, 10.0)   # m: |x|, |y|, |z| of any frame a request pla
 QUAT_TOL = 1e-3                    # |norm - 1| of an orientation quaternion
 
 
+def position_problem(position) -> str:
+    """Why a request's position cannot be used ("" if it can): outside WORKSPACE (or not finite)."""
+    x = np.asarray(position, float)
+    if not np.all(np.isfinite(x)) or np.any(np.abs(x) > WORKSPACE):
+        return (f"{x.tolist()} outside the workspace |x|, |y| <= {WORKSPACE[0]:g} m, "
+                f"|z| <= {WORKSPACE[2]:g} m")
+    return ""
+
+
+def quaternion_problem(quaternion, zero_is_identity: bool = True) -> str:
+    """Why a request's orientation cannot be used ("" if it can): not a unit quaternion (the
+    all-zero one of a default message is the identity when `zero_is_identity`)."""
+    q = [float(v) for v in quaternion]
+    if zero_is_identity and not any(q):
+        return ""
+    norm = math.sqrt(math.fsum(v * v for v in q))     # fsum: no underflow to a false zero norm
+    if not abs(norm - 1.0) <= QUAT_TOL:
+        return f"{q} is not a unit quaternion (norm {norm:.6g}, must be 1 within {QUAT_TOL:g})"
+    return ""
+
+
 def pose_problem(position, quaternion, zero_is_identity: bool = True) -> str:
     """Why a request's pose cannot be used ("" if it can): its position outside WORKSPACE, or its
-    orientation not a unit quaternion (the all-zero one of a default message is the identity when
-    `zero_is_identity`). Far positions lose the millimetres of a grasp to rounding (1e16 m)."""
-    x, q = np.asarray(position, float), np.asarray(quaternion, float)
-    if not np.all(np.isfinite(x)) or np.any(np.abs(x) > WORKSPACE):
-        return (f"position {x.tolist()} outside the workspace |x|, |y| <= {WORKSPACE[0]:g} m, "
-                f"|z| <= {WORKSPACE[2]:g} m")
-    if zero_is_identity and not np.any(q):
-        return ""
-    norm = float(np.sqrt(np.sum(q * q))) if np.all(np.isfinite(q)) else float("nan")
-    if not abs(norm - 1.0) <= QUAT_TOL:
-        return f"orientation {q.tolist()} is not a unit quaternion (norm {norm:.6g})"
-    return ""
+    orientation not a unit quaternion. Far positions lose the millimetres of a grasp to rounding."""
+    why = position_problem(position)
+    if why:
+        return f"position {why}"
+    why = quaternion_problem(quaternion, zero_is_identity)
+    return f"orientation {why}" if why else ""
 
 
 def matrix(position, quaternion) -> np.ndarray:

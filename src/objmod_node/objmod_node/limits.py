@@ -8,7 +8,6 @@ count of its header, so a huge file costs nothing.
 """
 from __future__ import annotations
 
-import math
 import os
 import re
 import struct
@@ -16,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from imap_core.poses import QUAT_TOL, WORKSPACE  # noqa: F401 (|x|, |y|, |z| of an object's frame in the world)
+from imap_core.poses import position_problem, quaternion_problem   # WORKSPACE, QUAT_TOL: shared with gP
 
 from .errors import ObjmodError
 
@@ -58,21 +57,18 @@ def check_text(what: str, text: str) -> None:
 
 
 def check_position(xyz, what: str = "position") -> None:
-    x = np.asarray(xyz, float)
-    if not np.all(np.isfinite(x)) or np.any(np.abs(x) > WORKSPACE):
-        raise bad(f"{what} {x.tolist()} outside the workspace |x|, |y| <= {WORKSPACE[0]:g} m, "
-                  f"|z| <= {WORKSPACE[2]:g} m")
+    why = position_problem(xyz)
+    if why:
+        raise bad(f"{what} {why}")
 
 
 def check_pose(pose, what: str = "pose") -> None:
     """A geometry_msgs Pose: its position in the workspace, its orientation a unit quaternion."""
     p, q = pose.position, pose.orientation
     check_position((p.x, p.y, p.z), f"{what} position")
-    quat = [q.x, q.y, q.z, q.w]
-    norm = math.sqrt(math.fsum(float(v) * float(v) for v in quat))
-    if not abs(norm - 1.0) <= QUAT_TOL:
-        raise bad(f"{what} orientation {quat} is not a unit quaternion (norm {norm:.6g}, "
-                  f"must be 1 within {QUAT_TOL:g})")
+    why = quaternion_problem((q.x, q.y, q.z, q.w), zero_is_identity=False)
+    if why:
+        raise bad(f"{what} orientation {why}")
 
 
 def check_scale_density(scale: float, density: float) -> None:
