@@ -78,10 +78,8 @@ def _contact_msgs(contacts):
 
 
 def _publish(a, final: JointState):
-    msg = FingmState(end_effector=a.ids.robot.end_effector, object_id=a.ids.object_id, joints=final,
-                     fingers=_contact_msgs(a.ids.contacts))
-    msg.header.stamp = a.module.node.get_clock().now().to_msg()   # when it was written (a poster's age)
-    a.write("state", msg)
+    a.write("state", FingmState(end_effector=a.ids.robot.end_effector, object_id=a.ids.object_id,
+                                joints=final, fingers=_contact_msgs(a.ids.contacts)))
 
 
 def close_start(a):

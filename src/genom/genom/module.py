@@ -116,6 +116,10 @@ class Module(Builtins, Requests):
 
     # ports -------------------------------------------------------------------------------------
     def write(self, poster: str, msg) -> None:
+        """Publish a poster; a header left unstamped is stamped now (a poster's age: when it was written)."""
+        header = getattr(msg, "header", None)
+        if header is not None and not (header.stamp.sec or header.stamp.nanosec):
+            header.stamp = self.node.get_clock().now().to_msg()
         self._posters[poster].publish(msg)
 
     def read(self, name: str, expected: bool = False):

@@ -74,7 +74,6 @@ def plan_grasp(a):
             lambda goal: a.ids.world.planners.get(robot, objs, start, goal, fingers=start[robot.finger_idx]),
             robot, start, grasps)
         a.rep.approach = path_msg(robot, res.path)
-        a.rep.approach.header.stamp = a.module.node.get_clock().now().to_msg()   # when it was planned
         a.write("path", a.rep.approach)
     best = with_linf(model, pose, best, mu)
     if best.configuration is not None:  # thesis 3.6: the fingers closed until contact
@@ -119,7 +118,6 @@ def plan_path(a):
     a.rep.path = path_msg(robot, res.path)
     a.rep.planner, a.rep.seconds, a.rep.states = res.planner, res.seconds, len(res.path)
     a.rep.resolution, a.rep.length, a.rep.base_moves = res.resolution, res.length, res.base_moves
-    a.rep.path.header.stamp = a.module.node.get_clock().now().to_msg()   # when it was planned
     a.write("path", a.rep.path)
     return ETHER
 

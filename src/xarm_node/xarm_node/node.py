@@ -81,7 +81,6 @@ def start(a):
     a.rep.trajectory = to_trajectory(robot, p)
     a.rep.duration, a.rep.max_deviation = p.duration, p.max_deviation
     a.rep.cartesian_segments = p.cartesian_segments
-    a.rep.trajectory.header.stamp = a.module.node.get_clock().now().to_msg()   # when it was timed
     a.write("trajectory", a.rep.trajectory)
     if a.req.dry_run:
         a.rep.final = convert.joint_state(robot, p.positions[-1])
