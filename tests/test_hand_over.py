@@ -114,10 +114,6 @@ def test_an_object_no_two_hands_can_hold_falls_back_to_pick_and_place_near_the_r
         assert not bad.success and bad.exception == "genom::bad_input"
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "issue 13: passed 3 runs in a row alone (stop 24), failed once in the full suite: the receiver's goal "
-    "(r_transit) with finger_a_link_2 in the soup can, after the fixes of the 3 mm grasp offset and the lines "
-    "(the remaining offset between EC_op's object pose and ObjMod's not yet found)"))
 def test_an_abort_during_the_exchange_stops_both_robots_and_says_who_holds_the_object(client):
     """Abort while the receiver comes for the object the giver holds at the exchange configuration
     (Fig. 2.6): the reply is genom::interrupted, both robots are halted (both stop rows called) and

@@ -36,6 +36,7 @@ class Fake:
         far = ObjectModel(id="kitchen_table", fixed=True, support=True, pose=_pose(0.0, 2.0, 0.36))
         self.inputs = {"objects": Objects(objects=[can, table, far])}
         self.inputs.update({f"life_{m}": GenomState(module=m) for m in watch.MODULES})
+        self.births = {}   # input -> when its publisher started anew (the kit's Context.born)
         self.ids = SimpleNamespace(state=ImapState(task="pick_and_place"))
         self.rep = PickAndPlace.Response()
         names = {m: m for m in watch.MODULES}
@@ -46,6 +47,9 @@ class Fake:
 
     def read(self, name):
         return self.inputs.get(name)
+
+    def born(self, name):
+        return self.births.get(name)
 
     def write(self, poster, msg):
         pass
@@ -267,17 +271,16 @@ def test_a_call_given_up_on_is_aborted_once_its_module_lists_it_and_the_reply_wa
 def test_an_abandoned_call_to_a_module_that_died_is_settled_at_once():
     """gP killed while it plans (module_lost): its respawned process never had the call, so the task
     does not wait CANCEL_WAIT for it to end before it replies."""
-    from imap_interfaces.msg import TaskInfo
-
-    inputs = {"life_gp": GenomState(module="gp", tasks=[TaskInfo(name="planner", cycles=100)])}
-    a = SimpleNamespace(read=inputs.get, call=lambda *args: Future())
+    births = {}
+    inputs = {"life_gp": GenomState(module="gp")}
+    a = SimpleNamespace(read=inputs.get, born=births.get, call=lambda *args: Future())
     w = watch.Watch({"SG_op": "gp"}, {"gp": "gp"})
-    w._update(a)
     call = watch.Call("SG_op", "plan_grasp_set", Future(), time.monotonic(), 60.0, None, sent_at=time.time())
     w.abandon(a, call)
-    inputs["life_gp"] = GenomState(module="gp", tasks=[TaskInfo(name="planner", cycles=150)])   # it plans on
+    inputs["life_gp"] = GenomState(module="gp")   # it plans on
     assert not w.settled(a)                       # alive and the call not ended: the task waits
-    inputs["life_gp"] = GenomState(module="gp", tasks=[TaskInfo(name="planner", cycles=1)])   # a new process
+    births["life_gp"] = time.time() + 0.5         # a new process (its genom_state's sequence went back)
+    inputs["life_gp"] = GenomState(module="gp")
     assert w.settled(a)
 
 
@@ -305,63 +308,40 @@ def test_a_module_is_lost_only_when_the_others_are_heard_from_meanwhile():
 
 
 def test_a_module_restarted_after_a_call_was_sent_is_lost_with_that_call():
-    from imap_interfaces.msg import GenomState, TaskInfo
-
+    """A call sent before the module's current process began is lost with the process it went to
+    (gP killed while it plans the grasps and respawned by `imap up` within LOST_AFTER: never silent
+    long enough, and its new process's counters no proof; stop 24's CI ran into the deadline)."""
     fake = Fake(_ok, state="approach")
     w, row = fake.local.watch, fake.local.rows["approach"]
-    fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=5000)])
-    assert w.lost(fake, row) == ""
-    sent = time.monotonic()
-    fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=5100)])
-    assert w.lost(fake, row, sent) == ""     # still the same process: its cycles go on
-    fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=40)])
-    assert w.lost(fake, row, sent) == "qarm"  # counted from 0 again: respawned, the motion is lost
-    assert w.lost(fake, row, time.monotonic()) == ""   # a call sent to the new process is fine
-
-
-def test_a_module_that_died_before_the_task_began_is_not_lost_once_its_new_process_answers():
-    """The state the task began with is a dead process's, still latched in the port: the task's calls
-    go to the new process, whose cycles count from 0 (gP killed, respawned, the next task)."""
-    from imap_interfaces.msg import GenomState, TaskInfo
-
-    fake = Fake(_ok, state="approach")
-    w, row = fake.local.watch, fake.local.rows["approach"]
-    fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=5000)])   # the dead one's
-    sent = time.monotonic()
+    sent = time.time()
     assert w.lost(fake, row, sent) == ""
-    fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=40)])     # the new one
+    fake.births["life_qarm"] = sent - 30.0    # a process that began before the call: the call went to it
     assert w.lost(fake, row, sent) == ""
-    fake.inputs["life_qarm"] = GenomState(tasks=[TaskInfo(name="servo", cycles=7)])      # and it restarts
+    fake.births["life_qarm"] = sent + 0.5     # began after: the motion is lost
     assert w.lost(fake, row, sent) == "qarm"
+    assert w.lost(fake, row, time.time() + 1.0) == ""   # a call sent to the new process is fine
 
 
 def test_a_request_waits_restart_settle_for_a_module_respawned_since_the_last_task(monkeypatch):
-    """xarm killed during a task, respawned before the next: the next task's watch (the module's memory
-    of the genom_states it heard) sees the new process and holds the first request to it RESTART_SETTLE
-    (the dead process's DDS endpoints may still be matched: a request then goes nowhere)."""
-    from imap_interfaces.msg import TaskInfo
-
+    """xarm killed during a task, respawned before the next: the first request to it waits until its new
+    process has been up RESTART_SETTLE (the dead process's DDS endpoints may still be matched: a request
+    then goes nowhere)."""
     clock = [1000.0]
-    monkeypatch.setattr(watch.time, "monotonic", lambda: clock[0])
-    heard = {}
-    inputs = {"life_xarm": GenomState(module="xarm", tasks=[TaskInfo(name="track", cycles=900)]),
-              "life_qarm": GenomState(module="qarm", tasks=[TaskInfo(name="servo", cycles=5000)])}
-    a = SimpleNamespace(read=inputs.get)
+    monkeypatch.setattr(watch.time, "time", lambda: clock[0])
+    births = {}
+    a = SimpleNamespace(read={}.get, born=births.get)
     row = next(r for r in PICK_AND_PLACE if r.state == "approach")
     clients = {c.name: c.service.split("/")[1].strip("{}") for c in component.clients}
-    first = watch.Watch(clients, {m: m for m in watch.MODULES}, heard)
-    assert not first.starting(a, row)                          # the task that saw xarm die
-    inputs["life_xarm"] = GenomState(module="xarm", tasks=[TaskInfo(name="track", cycles=3)])   # respawned
-    clock[0] += 30.0
-    second = watch.Watch(clients, {m: m for m in watch.MODULES}, heard)   # the next task
-    assert second.starting(a, row)
+    w = watch.Watch(clients, {m: m for m in watch.MODULES})
+    assert not w.starting(a, row)                              # one process heard: nothing to wait for
+    births["life_xarm"] = clock[0]                             # respawned
+    assert w.starting(a, row)
     clock[0] += watch.RESTART_SETTLE / 2
-    inputs["life_xarm"] = GenomState(module="xarm", tasks=[TaskInfo(name="track", cycles=13)])
-    assert second.starting(a, row)                             # the same new process: still settling
+    assert w.starting(a, row)                                  # still settling
     clock[0] += watch.RESTART_SETTLE
-    assert not second.starting(a, row)
-    alone = watch.Watch(clients, {m: m for m in watch.MODULES})   # without the memory: nothing to compare
-    assert not alone.starting(a, row)
+    assert not w.starting(a, row)
+    births["life_qarm"] = clock[0]                             # the arm xarm drives respawned: wait too
+    assert w.starting(a, row)
 
 
 def test_fixed_furniture_is_not_picked_nor_handed_over():

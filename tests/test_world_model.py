@@ -98,3 +98,31 @@ def test_every_edge_without_two_triangles_is_counted_defective():
     assert defective_edges(both) == 1
     _, note = checked_mesh(both.vertices, both.faces)
     assert note.startswith("repaired partly: 1 open or non-manifold edges")
+
+
+def test_a_held_object_is_where_gps_own_state_of_its_holder_puts_it_not_where_objmod_last_wrote_it():
+    """ObjMod follows the holder a poster later: a request sent as the motion ends (the receiver's PP_op
+    after the giver's carry) saw the can where it was during the carry (stop 24's CI failure). gP places
+    it at its leader's tool from its own /qarm/state, as ObjMod will once it has followed."""
+    from genom import convert
+    from gp_node import inputs
+    from imap_robots import load
+    from objmod_node.node import _tool_pose
+
+    robot = load("gripper3")
+    box = trimesh.creation.box((0.05, 0.04, 0.12))
+    obj = objmod_model.build("box", "box:0.05,0.04,0.12", box.vertices, box.faces)
+    in_tool = np.eye(4)
+    in_tool[:3, 3] = (0.0, 0.0, 0.08)
+    msg = MessageCache().model_msg(obj, in_tool, holders={"qarm": in_tool})   # ObjMod's pose: where it rested
+    q = robot.neutral()
+    q[robot.arm_idx] = (0.3, 0.6, -1.2, 0.2, 0.9, -0.4)                        # the holder where it is now
+    state = convert.joint_state(robot, q)
+    a = SimpleNamespace(req=SimpleNamespace(robot=""), ids=SimpleNamespace(world=WorldModel()),
+                        read={"objects": Objects(objects=[msg]), "state": state}.get)
+    held = inputs.world(a)["box"]
+    np.testing.assert_allclose(held.pose, _tool_pose(robot, state) @ in_tool, atol=1e-9)
+    assert np.linalg.norm(held.pose[:3, 3] - obj.pose[:3, 3]) > 0.1             # not ObjMod's stale pose
+    free = MessageCache().model_msg(obj)                                        # not held: ObjMod's pose
+    a.read = {"objects": Objects(objects=[free]), "state": state}.get
+    np.testing.assert_allclose(inputs.world(a)["box"].pose, obj.pose)

@@ -18,7 +18,7 @@ from imap_interfaces.msg import ExchangeConfiguration, ExchangeCounts
 from imap_robots import Human, load
 from imap_robots.human_hand import HumanHand
 
-from . import robots
+from . import inputs, robots
 from .checks import joint_state, pose
 from .exchange import ExchangeRoadmap, Side, exchange_configurations as sample
 
@@ -81,7 +81,7 @@ def _counts_msg(k) -> ExchangeCounts:
 
 def exchange_configurations(a):
     r = a.req
-    objs = a.ids.world.update(a.read("objects"))
+    objs = inputs.objects(a)
     if r.object_id not in objs:
         raise GenomError("gp::unknown_object", f"no object {r.object_id!r} on /objmod/objects (known: {sorted(objs)})")
     held = objs.pop(r.object_id)

@@ -47,9 +47,15 @@ def state(a):
     return robots.state(a, getattr(a.req, "robot", ""))
 
 
+def objects(a, extra=()):
+    """ObjMod's objects (a held one at its leader's tool where gP's state of that robot puts it:
+    the robot and what it holds seen at the same instant) and the request's extra obstacles."""
+    return a.ids.world.update(a.read("objects"), extra, robots.tools(a))
+
+
 def world(a, extra=()):
     """ObjMod's world, the request's extra obstacles and every other robot where it is (robots.py)."""
-    return {**a.ids.world.update(a.read("objects"), extra), **robots.others(a, getattr(a.req, "robot", ""))}
+    return {**objects(a, extra), **robots.others(a, getattr(a.req, "robot", ""))}
 
 
 def current(a, robot, msg=None):

@@ -47,6 +47,24 @@ def end_effector(msg) -> str:
     return "barrett" if any(n.startswith("bh_") for n in msg.name) else "gripper3"
 
 
+def configurations(a):
+    """(instance, robot model, configuration) of every robot whose state gP has."""
+    for instance, inp in instances(a).items():
+        msg = a.read(inp)
+        if msg is None:
+            continue
+        robot = load(end_effector(msg))
+        try:
+            yield instance, robot, convert.configuration(robot, msg)
+        except ValueError:
+            continue
+
+
+def tools(a) -> dict[str, np.ndarray]:
+    """{robot instance: its tool frame in the world (4x4)} at its current state."""
+    return {instance: robot.frame_pose(q, "tool") for instance, robot, q in configurations(a)}
+
+
 def others(a, name: str) -> dict[str, WorldObject]:
     """Every robot but the request's, at its current state, and the human's body where /human/pose
     puts it (imap_robots.Human), as fixed obstacles {id: WorldObject}."""
@@ -56,14 +74,8 @@ def others(a, name: str) -> dict[str, WorldObject]:
         p, q = stand.pose.position, stand.pose.orientation
         for part, v, f, pose in Human((p.x, p.y, 2 * np.arctan2(q.z, q.w))).body_meshes():
             out[part] = WorldObject(ObjectModel(id=part, fixed=True, pose=convert.pose_msg(pose)), v, f)
-    for instance, inp in instances(a).items():
-        msg = a.read(inp)
-        if instance == me or msg is None:
-            continue
-        robot = load(end_effector(msg))
-        try:
-            q = convert.configuration(robot, msg)
-        except ValueError:
+    for instance, robot, q in configurations(a):
+        if instance == me:
             continue
         for link, v, f, pose in link_obstacles(robot, q, instance):
             out[link] = WorldObject(ObjectModel(id=link, fixed=True, pose=convert.pose_msg(pose)), v, f)

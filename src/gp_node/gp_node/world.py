@@ -45,10 +45,16 @@ class WorldObject:
         self.geometry = None   # its ObstacleGeometry, built by WorldModel.obstacles when first needed
         self.place(msg)
 
-    def place(self, msg) -> None:
-        """The pose (and, held, the pose in the tool frame) of a newer poster."""
+    def place(self, msg, tools=None) -> None:
+        """The pose (and, held, the pose in the tool frame) of a newer poster. A held object is placed
+        at its leader's tool (`tools`: {robot instance: 4x4 tool pose} from gP's own robot states),
+        not where ObjMod last wrote it: ObjMod follows the robot a poster later, and a request sent
+        just after a motion ended would otherwise see it where it was during the motion."""
         self.msg, self.pose = msg, convert.pose_matrix(msg.pose)
         self.in_tool = convert.pose_matrix(msg.pose_in_tool) if msg.attached else None
+        leader = msg.held_by[0] if msg.held_by else None
+        if self.in_tool is not None and tools and leader in tools:
+            self.pose = tools[leader] @ self.in_tool
 
     def world_vertices(self) -> np.ndarray:
         return self.vertices @ self.pose[:3, :3].T + self.pose[:3, 3]
@@ -96,10 +102,10 @@ class WorldModel:
         """The ids of the poster's objects whose mesh gP has (a mesh poster may come after the poses)."""
         return {m.id for m in (poster.objects if poster else []) if self._whole(m) is not None}
 
-    def update(self, poster, extra=()) -> dict[str, WorldObject]:
+    def update(self, poster, extra=(), tools=None) -> dict[str, WorldObject]:
         """The world of a request: the poster's objects (converted again only when their
-        (id, revision) changed; those whose mesh has not come yet left out) and a request's extra
-        obstacles (converted)."""
+        (id, revision) changed; those whose mesh has not come yet left out; a held one at its
+        leader's tool in `tools`, WorldObject.place) and a request's extra obstacles (converted)."""
         current = {}
         for m in poster.objects if poster else []:
             o = self.objects.get(m.id)
@@ -108,7 +114,7 @@ class WorldModel:
                 if whole is None:
                     continue
                 o = WorldObject(whole)
-            o.place(m)
+            o.place(m, tools)
             if len(o.vertices) and len(o.faces):
                 current[o.id] = o
         self.objects = current

@@ -71,7 +71,7 @@ def run(a, s, watch) -> str | Pause:
         return Pause("step")
     call, seconds = s.call, time.monotonic() - s.call.sent
     if not call.future.done():
-        lost = watch.lost(a, row, call.sent)
+        lost = watch.lost(a, row, call.sent_at)
         if lost:
             return give_up(a, s, row, "imap::module_lost", f"{lost} was lost during {row.request} "
                            f"(restarted, or no sign of life for {watch.silent(lost):.1f} s)", seconds)

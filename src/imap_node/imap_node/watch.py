@@ -2,8 +2,10 @@
 
 A module is alive while its `genom_state` poster keeps coming (the kit publishes it at least every
 second); one silent for `LOST_AFTER` while the others were heard from is lost (its process died, or
-it left the graph). When every module falls silent together, the supervisor is the one that hears
-nothing (its executor lags behind a flood of /objmod/objects on a loaded machine): nobody is lost. A request may
+it left the graph), and so is a call sent before the module's current process began (respawned by
+`imap up`, it never had the call: the kit's `born`, from the genom_state's publication sequence
+numbers). When every module falls silent together, the supervisor is the one that hears nothing (its
+executor lags behind a flood of /objmod/objects on a loaded machine): nobody is lost. A request may
 take the deadline its row derives from the work; a motion (xarm) also its trajectory's duration on
 the robot's clock (/qarm/state stamps, which run `time_scale` times faster than the wall's), once xarm
 has published the trajectory it executes, and then a margin for the reply.
@@ -57,61 +59,48 @@ def duration(trajectory) -> float:
 class Watch:
     """Signs of life of the modules (`life_<module>` inputs) and deadlines of calls (`sent`, `overdue`)."""
 
-    def __init__(self, clients: dict[str, str], names: dict[str, str], heard: dict | None = None):
+    def __init__(self, clients: dict[str, str], names: dict[str, str]):
         self.clients = clients            # client -> the module parameter in its service ("gp")
         self.names = names                # module parameter -> instance name
-        self.heard = {} if heard is None else heard   # module -> (its latest genom_state, when a new process
-                                          # was first heard), kept by the module across tasks (`starting`)
         now = time.monotonic()
         self.seen = {m: (None, now) for m in MODULES}
-        self.restarted = {}               # module -> when its genom_state showed a new process
-        self.initial = {}                 # module -> the genom_state the task began with
         self.abandoned: list[Call] = []   # calls given up on, until they end
-
-    @staticmethod
-    def _cycles(msg) -> int:
-        return sum(t.cycles for t in msg.tasks) if msg is not None else 0
 
     def _update(self, a):
         now = time.monotonic()
         for m, (msg, _) in self.seen.items():
             latest = a.read(f"life_{m}")
             if latest is not None and latest is not msg:
-                # its tasks counted from 0 again: a new process (respawned), its requests lost; not
-                # when the older state is the one the task began with (a process that died before the
-                # task, still latched in the port: the task's calls went to the new one)
-                if self._cycles(latest) < self._cycles(msg) and msg is not self.initial.get(m):
-                    self.restarted[m] = now
-                if msg is None:
-                    self.initial[m] = latest
                 self.seen[m] = (latest, now)
-                before, respawned = self.heard.get(m, (None, -1e9))
-                if before is not None and latest is not before and self._cycles(latest) < self._cycles(before):
-                    respawned = now
-                self.heard[m] = (latest, respawned)
+
+    @staticmethod
+    def _born(a, m: str) -> float:
+        """When module m's current process first spoke (the kit's `born`: its genom_state's publication
+        sequence number went back), system clock; -inf if the supervisor heard only one process."""
+        born = a.born(f"life_{m}")
+        return -float("inf") if born is None else born
 
     def silent(self, name: str) -> float:
         m = next(k for k, v in self.names.items() if v == name)
         return time.monotonic() - self.seen[m][1]
 
     def lost(self, a, row, since: float | None = None) -> str:
-        """The instance name of a module the row needs that shows no sign of life, or that was
-        restarted after `since` (a call sent then is lost with its process) ("" if none)."""
+        """The instance name of a module the row needs that shows no sign of life, or whose process
+        began after `since` (system clock: a call sent then is lost with the process) ("" if none)."""
         self._update(a)
         module, now = self.clients[row.client], time.monotonic()
         for m in (module,) + DRIVES.get(module, ()):
-            if since is not None and self.restarted.get(m, -1.0) > since:
+            if since is not None and self._born(a, m) > since:
                 return self.names[m]
             if self._silent(m, now):
                 return self.names[m]
         return ""
 
     def starting(self, a, row) -> bool:
-        """A module the row needs was heard from a new process (respawned) less than RESTART_SETTLE ago,
-        during this task or since the module's last: wait before sending."""
-        self._update(a)
-        module, now = self.clients[row.client], time.monotonic()
-        return any(now - self.heard.get(m, (None, -1e9))[1] < RESTART_SETTLE for m in (module,) + DRIVES.get(module, ()))
+        """A module the row needs began a new process (respawned) less than RESTART_SETTLE ago: wait
+        before sending."""
+        module, now = self.clients[row.client], time.time()
+        return any(now - self._born(a, m) < RESTART_SETTLE for m in (module,) + DRIVES.get(module, ()))
 
     def _silent(self, m: str, now: float) -> bool:
         """No sign of life of module m for LOST_AFTER while the others were heard from."""
@@ -135,16 +124,16 @@ class Watch:
         process never had it), or it waited CANCEL_WAIT; the others are aborted once listed."""
         self._update(a)
         now = time.monotonic()
-        self.abandoned = [c for c in self.abandoned if not c.future.done() and not self._gone(c)
+        self.abandoned = [c for c in self.abandoned if not c.future.done() and not self._gone(a, c)
                           and now - c.abandoned < CANCEL_WAIT]
         for call in self.abandoned:
             self.cancel(a, call)
         return not self.abandoned
 
-    def _gone(self, call: Call) -> bool:
-        """The call's module died after it was sent: restarted since, or silent for LOST_AFTER."""
+    def _gone(self, a, call: Call) -> bool:
+        """The call's module died after it was sent: a new process since, or silent for LOST_AFTER."""
         m = self.clients[call.client]
-        return self.restarted.get(m, -1.0) > call.sent or self._silent(m, time.monotonic())
+        return self._born(a, m) > call.sent_at or self._silent(m, time.monotonic())
 
     def cancel(self, a, call: Call) -> None:
         """Abort the remote activity of a call the supervisor gives up on (its module's genom_state
