@@ -130,10 +130,6 @@ def _alive(pid: int) -> bool:
         return f.read().split(")")[-1].split()[0] != "Z"
 
 
-@pytest.mark.xfail(strict=False, reason=(
-    "issue 14: passed alone twice in stop 24 (340 batches, 2,309 requests in 374 s and 398 s) after its five faults "
-    "were fixed; in the full suite it found /gp/path delivered > 10 s late (now stamped; /gp/grasp has no header "
-    "yet): to be removed once a full run passes it"))
 def test_thousands_of_hostile_requests_get_timely_named_replies_and_change_nothing(client):
     graph_file = os.path.join(ROOT, "graphs", "imap.yaml")
     with Graph(graph_file, "--timeout", str(UP_WAIT), "-p", "qarm.time_scale:=20.0", timeout=UP_WAIT) as graph:

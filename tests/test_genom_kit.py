@@ -370,58 +370,6 @@ def test_a_codel_reads_a_published_poster_only_once_its_latched_value_arrived(cl
         alone.shutdown()
 
 
-def test_an_inputs_publisher_started_anew_is_told_by_its_sequence_numbers(client):
-    """In-process: `born` (the supervisor's proof of a respawned module) is None while one publisher
-    was heard, and the time of the new one's first message once a second publisher (a new process:
-    its publication sequence numbers start again) writes the poster."""
-    import threading
-
-    from rclpy.executors import SingleThreadedExecutor
-
-    from genom.module import POSTER_QOS, Module
-
-    module = Module(demo, "demo_born", {"watched": "born_writer"})
-    executor = SingleThreadedExecutor()
-    executor.add_node(module.node)
-
-    def spin():
-        while not module.killed.is_set():
-            executor.spin_once(timeout_sec=0.02)
-    spinning = threading.Thread(target=spin, daemon=True)
-    spinning.start()
-
-    def received(value):
-        deadline = time.monotonic() + 60
-        while getattr(module.read("value"), "data", None) != value:
-            assert time.monotonic() < deadline, f"{value} never arrived"
-            time.sleep(0.01)
-    try:
-        with client.lock:
-            old = client.node.create_publisher(Float64, "/born_writer/value", POSTER_QOS)
-        for k in range(1, 6):
-            with client.lock:
-                old.publish(Float64(data=float(k)))
-            received(float(k))
-        assert module.born("value") is None          # one publisher, its sequence going on
-        with client.lock:
-            client.node.destroy_publisher(old)
-            new = client.node.create_publisher(Float64, "/born_writer/value", POSTER_QOS)
-        before = time.time()
-        with client.lock:
-            new.publish(Float64(data=10.0))
-        received(10.0)
-        assert module.born("value") is not None and before - 1.0 <= module.born("value") <= time.time()
-        with client.lock:
-            new.publish(Float64(data=11.0))
-        received(11.0)
-        assert module.born("value") <= before + 1.0   # the same new publisher: born once
-    finally:
-        module.killed.set()
-        spinning.join(timeout=5)
-        module.shutdown()
-        executor.shutdown()
-
-
 def _peer():
     from ament_index_python.packages import get_package_prefix
 

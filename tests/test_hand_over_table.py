@@ -191,7 +191,7 @@ def test_a_module_lost_during_the_exchange_stops_both_robots(monkeypatch):
     def answer(fake, client, req):
         return None if client == "xarm2" else _ok(fake, client, req)   # xarm2 never replies: it died
     fake = HandFake(answer)
-    fake.local.watch.seen = {m: (fake.inputs[f"life_{m}"], time.monotonic() + (m != "xarm2") * 1e6)
+    fake.local.watch.seen = {m: (fake.inputs[f"life_{m}"], time.time() + (m != "xarm2") * 1e6)
                              for m in watch.MODULES}   # only xarm2 falls silent
     fake.requests = []
     name, detail = fake.run(periods=10**7)

@@ -65,9 +65,7 @@ def _wait_for(states, task, state, timeout=120):
 
 @pytest.mark.parametrize("module, during", [
     ("qarm", "approach"),
-    pytest.param("xarm", "approach", marks=pytest.mark.xfail(strict=False, reason=(
-        "issue 14: the full suite of stop 24 found the respawned xarm's first track_path without qarm's state "
-        "(xarm::no_robot_state; xarm now waits for it, Context.expect): to be removed once a full run passes it"))),
+    ("xarm", "approach"),
     ("gp", "grasps")])
 def test_a_module_killed_during_a_pick_and_place_ends_it_with_module_lost_and_the_next_task_succeeds(
         client, tmp_path, module, during):

@@ -36,7 +36,6 @@ class Fake:
         far = ObjectModel(id="kitchen_table", fixed=True, support=True, pose=_pose(0.0, 2.0, 0.36))
         self.inputs = {"objects": Objects(objects=[can, table, far])}
         self.inputs.update({f"life_{m}": GenomState(module=m) for m in watch.MODULES})
-        self.births = {}   # input -> when its publisher started anew (the kit's Context.born)
         self.ids = SimpleNamespace(state=ImapState(task="pick_and_place"))
         self.rep = PickAndPlace.Response()
         names = {m: m for m in watch.MODULES}
@@ -47,9 +46,6 @@ class Fake:
 
     def read(self, name):
         return self.inputs.get(name)
-
-    def born(self, name):
-        return self.births.get(name)
 
     def write(self, poster, msg):
         pass
@@ -216,7 +212,7 @@ def test_a_module_without_sign_of_life_is_lost_and_the_robot_is_halted(monkeypat
             return None                           # never replies: its process died
         return _ok(fake, client, req)
     fake = Fake(answer)
-    fake.local.watch.seen = {m: (fake.inputs[f"life_{m}"], time.monotonic() + (m != "xarm") * 1e6)
+    fake.local.watch.seen = {m: (fake.inputs[f"life_{m}"], time.time() + (m != "xarm") * 1e6)
                              for m in watch.MODULES}   # only xarm falls silent
     name, detail = fake.run(periods=10**7)
     assert name == "imap::module_lost" and "xarm was lost during /xarm/track_path" in detail
@@ -271,16 +267,16 @@ def test_a_call_given_up_on_is_aborted_once_its_module_lists_it_and_the_reply_wa
 def test_an_abandoned_call_to_a_module_that_died_is_settled_at_once():
     """gP killed while it plans (module_lost): its respawned process never had the call, so the task
     does not wait CANCEL_WAIT for it to end before it replies."""
-    births = {}
-    inputs = {"life_gp": GenomState(module="gp")}
-    a = SimpleNamespace(read=inputs.get, born=births.get, call=lambda *args: Future())
+    began = time.time() - 60.0
+    inputs = {"life_gp": GenomState(module="gp", started=_stamp(began), stamp=_stamp(time.time()))}
+    a = SimpleNamespace(read=inputs.get, call=lambda *args: Future())
     w = watch.Watch({"SG_op": "gp"}, {"gp": "gp"})
     call = watch.Call("SG_op", "plan_grasp_set", Future(), time.monotonic(), 60.0, None, sent_at=time.time())
     w.abandon(a, call)
-    inputs["life_gp"] = GenomState(module="gp")   # it plans on
+    inputs["life_gp"] = GenomState(module="gp", started=_stamp(began), stamp=_stamp(time.time()))   # it plans on
     assert not w.settled(a)                       # alive and the call not ended: the task waits
-    births["life_gp"] = time.time() + 0.5         # a new process (its genom_state's sequence went back)
-    inputs["life_gp"] = GenomState(module="gp")
+    inputs["life_gp"] = GenomState(module="gp", started=_stamp(time.time() + 0.5),   # a new process
+                                   stamp=_stamp(time.time() + 0.5))
     assert w.settled(a)
 
 
@@ -298,7 +294,7 @@ def test_every_call_has_a_deadline_and_a_declared_client(row):
 
 def test_a_module_is_lost_only_when_the_others_are_heard_from_meanwhile():
     fake = Fake(_ok, state="approach")
-    w, row, now = fake.local.watch, fake.local.rows["approach"], time.monotonic()
+    w, row, now = fake.local.watch, fake.local.rows["approach"], time.time()   # the modules' stamps' clock
     w.seen = {m: (fake.inputs[f"life_{m}"], now - 2 * watch.LOST_AFTER) for m in watch.MODULES}
     assert w.lost(fake, row) == ""          # all silent together: the supervisor heard nothing
     w.seen["gp"] = (fake.inputs["life_gp"], now)
@@ -307,41 +303,69 @@ def test_a_module_is_lost_only_when_the_others_are_heard_from_meanwhile():
     assert w.lost(fake, row) == "qarm"      # a motion needs qarm too
 
 
+def test_a_task_waits_for_a_module_that_died_before_it_began_and_sends_once_it_is_back(monkeypatch):
+    """xarm killed during a task, the next task sent before the supervisor heard its new process: the
+    dead process's genom_state is the latest it has (a request would go to its lingering DDS endpoint
+    and be lost, stop 24's fault test): the row waits for a newer process, at most COMEBACK_WAIT, then
+    the module is lost and nothing is sent."""
+    fake = Fake(_ok, state="approach")
+    now = time.time()
+    for m in watch.MODULES:
+        fake.inputs[f"life_{m}"] = GenomState(module=m, stamp=_stamp(now), started=_stamp(now - 100))
+    fake.inputs["life_xarm"] = GenomState(module="xarm", stamp=_stamp(now - 20), started=_stamp(now - 100))
+    w, row = fake.local.watch, fake.local.rows["approach"]
+    assert w.awaited(fake, row)
+    assert stages.run(fake, fake.local, w) != stages.ETHER and "xarm" not in fake.sent   # waits, sends nothing
+    fake.inputs["life_xarm"] = GenomState(module="xarm", stamp=_stamp(time.time()), started=_stamp(now - 5))
+    assert not w.awaited(fake, row) and w.lost(fake, row) == ""                         # back: sent
+    fake.inputs["life_xarm"] = GenomState(module="xarm", stamp=_stamp(now - 20), started=_stamp(now - 100))
+    monkeypatch.setattr(watch, "COMEBACK_WAIT", 0.0)                                    # never back
+    assert not w.awaited(fake, row) and w.lost(fake, row) == "xarm"
+
+
 def test_a_module_restarted_after_a_call_was_sent_is_lost_with_that_call():
-    """A call sent before the module's current process began is lost with the process it went to
-    (gP killed while it plans the grasps and respawned by `imap up` within LOST_AFTER: never silent
-    long enough, and its new process's counters no proof; stop 24's CI ran into the deadline)."""
+    """A call sent before the module's current process started is lost with the process it went to (gP
+    killed while it plans its first grasps, respawned by `imap up` within LOST_AFTER: never silent long
+    enough, and its task counters no proof; stop 24's CI ran into the deadline); one sent after is not,
+    even when the supervisor hears the new process only after sending (slow discovery)."""
     fake = Fake(_ok, state="approach")
     w, row = fake.local.watch, fake.local.rows["approach"]
     sent = time.time()
+    fake.inputs["life_qarm"] = GenomState(module="qarm", started=_stamp(sent - 300.0))
     assert w.lost(fake, row, sent) == ""
-    fake.births["life_qarm"] = sent - 30.0    # a process that began before the call: the call went to it
-    assert w.lost(fake, row, sent) == ""
-    fake.births["life_qarm"] = sent + 0.5     # began after: the motion is lost
+    fake.inputs["life_qarm"] = GenomState(module="qarm", started=_stamp(sent - 5.0))   # heard after the call,
+    assert w.lost(fake, row, sent) == ""                                              # started before it
+    fake.inputs["life_qarm"] = GenomState(module="qarm", started=_stamp(sent + 2.0))   # started after it
     assert w.lost(fake, row, sent) == "qarm"
-    assert w.lost(fake, row, time.time() + 1.0) == ""   # a call sent to the new process is fine
+    assert w.lost(fake, row, time.time() + 3.0) == ""   # a call sent to the new process is fine
 
 
 def test_a_request_waits_restart_settle_for_a_module_respawned_since_the_last_task(monkeypatch):
-    """xarm killed during a task, respawned before the next: the first request to it waits until its new
-    process has been up RESTART_SETTLE (the dead process's DDS endpoints may still be matched: a request
-    then goes nowhere)."""
+    """xarm killed during a task, respawned before the next: the next task's watch (the node's memory of
+    the processes it heard) holds the first request to the new process RESTART_SETTLE from when it was
+    first heard (the dead process's DDS endpoints may still be matched, a reply to a client the server
+    has not matched is dropped); a module heard for the first time (the graph starting) is not held."""
     clock = [1000.0]
-    monkeypatch.setattr(watch.time, "time", lambda: clock[0])
-    births = {}
-    a = SimpleNamespace(read={}.get, born=births.get)
+    monkeypatch.setattr(watch.time, "monotonic", lambda: clock[0])
+    heard = {}
+    inputs = {"life_xarm": GenomState(module="xarm", started=_stamp(5000.0)),
+              "life_qarm": GenomState(module="qarm", started=_stamp(5000.0))}
+    a = SimpleNamespace(read=inputs.get)
     row = next(r for r in PICK_AND_PLACE if r.state == "approach")
     clients = {c.name: c.service.split("/")[1].strip("{}") for c in component.clients}
-    w = watch.Watch(clients, {m: m for m in watch.MODULES})
-    assert not w.starting(a, row)                              # one process heard: nothing to wait for
-    births["life_xarm"] = clock[0]                             # respawned
-    assert w.starting(a, row)
+    first = watch.Watch(clients, {m: m for m in watch.MODULES}, heard)
+    assert not first.starting(a, row)                          # the graph's first processes
+    inputs["life_xarm"] = GenomState(module="xarm", started=_stamp(5100.0))   # respawned (started long ago:
+    clock[0] += 30.0                                                          # heard late)
+    second = watch.Watch(clients, {m: m for m in watch.MODULES}, heard)       # the next task
+    assert second.starting(a, row)
     clock[0] += watch.RESTART_SETTLE / 2
-    assert w.starting(a, row)                                  # still settling
+    inputs["life_xarm"] = GenomState(module="xarm", started=_stamp(5100.0))
+    assert second.starting(a, row)                             # the same new process: still settling
     clock[0] += watch.RESTART_SETTLE
-    assert not w.starting(a, row)
-    births["life_qarm"] = clock[0]                             # the arm xarm drives respawned: wait too
-    assert w.starting(a, row)
+    assert not second.starting(a, row)
+    alone = watch.Watch(clients, {m: m for m in watch.MODULES})   # without the memory: first heard, not held
+    assert not alone.starting(a, row)
 
 
 def test_fixed_furniture_is_not_picked_nor_handed_over():

@@ -11,6 +11,7 @@ from sensor_msgs.msg import JointState
 
 from helpers import Graph
 from imap_cli.up import load_graph
+from imap_interfaces.msg import GenomState
 from imap_interfaces.srv import Goto
 from genom import convert
 
@@ -63,6 +64,9 @@ def test_a_killed_qarm_is_restarted_where_the_robot_was_and_the_graph_runs_on(cl
         state = client.latest(JointState, "/qarm/state", timeout=60,
                               where=lambda m: convert.seconds(m.header.stamp) > killed)
         np.testing.assert_allclose(state.position, last, atol=1e-6)   # no teleport
+        life = client.latest(GenomState, "/qarm/genom_state", timeout=60,   # the new process says it is one
+                             where=lambda m: convert.seconds(m.started) > killed)
+        assert convert.seconds(life.started) <= convert.seconds(life.stamp)
         reply = client.call(Goto, "/qarm/goto", timeout=60,
                             target=JointState(name=["j1"], position=[0.0]))
         assert reply.success, reply.detail                              # it answers again

@@ -72,7 +72,7 @@ class Builtins:
     def state_msg(self) -> GenomState:
         with self._lock:
             acts = list(self._activities.values())
-        msg = GenomState(stamp=self.node.get_clock().now().to_msg(), module=self.name)
+        msg = GenomState(stamp=self.node.get_clock().now().to_msg(), started=self.started, module=self.name)
         msg.activities = [ActivityInfo(id=a.id, request=a.request, state=a.state, status=a.status,
                                        started=a.started) for a in acts]
         msg.tasks = [t.info() for t in self._tasks.values()]

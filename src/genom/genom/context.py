@@ -36,10 +36,6 @@ class Context:
     def read(self, name: str):
         return self.module.read(name)
 
-    def born(self, name: str) -> float | None:
-        """When input `name`'s publisher was restarted (module.born), None if it never was."""
-        return self.module.born(name)
-
     def expect(self, name: str):
         """`read` of an input the request needs (a robot it names): waits for its first value (module.read)."""
         return self.module.read(name, expected=True)

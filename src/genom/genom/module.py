@@ -60,6 +60,7 @@ class Module(Builtins, Requests):
         overrides = [Parameter(k, value=v) for k, v in (parameters or {}).items()]
         self.node = Node(instance or component.name, parameter_overrides=overrides)
         self.name = self.node.get_name()
+        self.started = self.node.get_clock().now().to_msg()   # this process (genom_state: a respawn is later)
         self.params = SimpleNamespace(**{
             key: self.node.declare_parameter(key, value).value
             for key, value in component.parameters.items()})
@@ -72,8 +73,6 @@ class Module(Builtins, Requests):
         sys.setswitchinterval(min(sys.getswitchinterval(), SWITCH_INTERVAL))
         self._activities: dict[int, RunningActivity] = {}
         self._inputs: dict[str, object] = {}
-        self._sequence: dict[str, int] = {}    # input -> publication sequence number of its last message
-        self._born: dict[str, float] = {}      # input -> when its publisher started anew (`born`)
         self._input_topics = {inp.name: inp.topic.format(**vars(self.params)) for inp in component.inputs}
         self._arrived = {inp.name: threading.Event() for inp in component.inputs if inp.at_start}
         self._dirty = True
@@ -149,18 +148,8 @@ class Module(Builtins, Requests):
         self._watchdog()
         self._publish_state_if_due()
 
-    def born(self, name: str) -> float | None:
-        """The system time of the first message of input `name`'s current publisher, if it is a new
-        one (the publication sequence number went back: the module publishing it was restarted);
-        None while only one publisher was heard."""
-        return self._born.get(name)
-
     def _input_cb(self, name):
-        def cb(msg, info):
-            seq = info.get("publication_sequence_number") or 0
-            if 0 < seq < self._sequence.get(name, 0):
-                self._born[name] = 1e-9 * info["source_timestamp"]
-            self._sequence[name] = seq
+        def cb(msg):
             self._inputs[name] = msg
             if name in self._arrived:
                 self._arrived[name].set()

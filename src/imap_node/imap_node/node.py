@@ -50,7 +50,7 @@ PUT_BACK_TIMEOUT = 300.0  # s an aborted task may take to stop: it puts a held o
                           # CT_op, PP_op, the carry, open, detach: issue 12's recovery), not 10 s
 
 def init(m):
-    return SimpleNamespace(state=ImapState())
+    return SimpleNamespace(state=ImapState(), heard={})   # heard: the modules' processes across tasks (Watch)
 
 
 def _movable(c, object_id: str) -> None:
@@ -77,7 +77,7 @@ def start(a):
     s, r = a.local, a.req
     s.rows, s.call = stages.table(PICK_AND_PLACE), None
     s.watch = Watch({c.name: c.service.split("/")[1].strip("{}") for c in CLIENTS},
-                    {m: getattr(a.params, m) for m in MODULES})
+                    {m: getattr(a.params, m) for m in MODULES}, a.ids.heard)
     s.state, s.task = ("placements" if r.support_id else "grasps"), "pick_and_place"
     s.t = TaskData(object_id=r.object_id, end_effector=r.end_effector or "gripper3", seed=r.seed,
                support_id=r.support_id, target=r.target, start=r.target)
@@ -107,7 +107,7 @@ def start_hand_over(a):
     giver, receiver = r.giver or ho.ROBOTS[0], r.receiver or ho.ROBOTS[1]
     s.rows, s.call = stages.table(ho.rows(giver, receiver)), None
     s.watch = Watch({c.name: c.service.split("/")[1].strip("{}") for c in CLIENTS},
-                    {m: getattr(a.params, m) for m in MODULES})
+                    {m: getattr(a.params, m) for m in MODULES}, a.ids.heard)
     s.state, s.task = "double_grasp", "hand_over"
     p = r.target.position
     s.t = ho.HandTask(object_id=r.object_id, end_effector="gripper3", seed=r.seed, support_id=r.support_id,

@@ -57,6 +57,8 @@ def run(a, s, watch) -> str | Pause:
         record(a, s, row, flag, 0.0, "" if flag else failure_name(row), detail)
         return follow(a, s, row, flag, detail)
     if s.call is None:
+        if watch.awaited(a, row):
+            return Pause("step")
         lost = watch.lost(a, row)
         if lost:
             return give_up(a, s, row, "imap::module_lost", f"{lost} is lost (no sign of life): not sent", 0.0)

@@ -3,9 +3,9 @@
 A module is alive while its `genom_state` poster keeps coming (the kit publishes it at least every
 second); one silent for `LOST_AFTER` while the others were heard from is lost (its process died, or
 it left the graph), and so is a call sent before the module's current process began (respawned by
-`imap up`, it never had the call: the kit's `born`, from the genom_state's publication sequence
-numbers). When every module falls silent together, the supervisor is the one that hears nothing (its
-executor lags behind a flood of /objmod/objects on a loaded machine): nobody is lost. A request may
+`imap up`, it never had the call: its genom_state's `started` is later than the call). When every
+module falls silent together, the supervisor is the one that hears nothing (its executor lags behind a
+flood of /objmod/objects on a loaded machine): nobody is lost. A request may
 take the deadline its row derives from the work; a motion (xarm) also its trajectory's duration on
 the robot's clock (/qarm/state stamps, which run `time_scale` times faster than the wall's), once xarm
 has published the trajectory it executes, and then a margin for the reply.
@@ -26,6 +26,7 @@ from imap_interfaces.srv import AbortActivity
 LOST_AFTER = 6.0       # s without a module's genom_state
 MOTION_MARGIN = 15.0   # s (wall clock) for the reply once the robot's clock has run the trajectory's duration
 CANCEL_WAIT = 15.0     # s an abandoned call may take to be listed by its module, aborted and end
+COMEBACK_WAIT = 30.0   # s a task waits for a module that died before it began to be heard again (respawned)
 RESTART_SETTLE = 2.0   # s a respawned module is heard from before a request goes to it (its old process's
                        # DDS endpoints may linger until their lease ends: a request then goes nowhere)
 MODULES = ("gp", "xarm", "fingm", "objmod", "qarm", "xarm2", "fingm2", "qarm2", "human")   # robot 2: <module>2
@@ -47,8 +48,12 @@ class Call:
     aborted: tuple = ()           # the remote activity ids aborted
 
 
+def stamp_of(t) -> float:
+    return t.sec + 1e-9 * t.nanosec
+
+
 def stamp(msg) -> float:
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec if msg is not None else 0.0
+    return stamp_of(msg.header.stamp) if msg is not None else 0.0
 
 
 def duration(trajectory) -> float:
@@ -59,51 +64,66 @@ def duration(trajectory) -> float:
 class Watch:
     """Signs of life of the modules (`life_<module>` inputs) and deadlines of calls (`sent`, `overdue`)."""
 
-    def __init__(self, clients: dict[str, str], names: dict[str, str]):
+    def __init__(self, clients: dict[str, str], names: dict[str, str], heard: dict | None = None):
         self.clients = clients            # client -> the module parameter in its service ("gp")
         self.names = names                # module parameter -> instance name
-        now = time.monotonic()
-        self.seen = {m: (None, now) for m in MODULES}
-        self.abandoned: list[Call] = []   # calls given up on, until they end
+        self.heard = {} if heard is None else heard   # module -> (its process's start, when first heard
+                                          # (monotonic), a respawn), kept by the node across tasks
+        self.began = time.time()          # the task's start (system clock, as the modules' stamps)
+        self.seen = {m: (None, self.began) for m in MODULES}   # module -> (its latest genom_state, when
+        self.abandoned: list[Call] = []   # it was published; never heard: the task's start)
 
     def _update(self, a):
         now = time.monotonic()
         for m, (msg, _) in self.seen.items():
             latest = a.read(f"life_{m}")
             if latest is not None and latest is not msg:
-                self.seen[m] = (latest, now)
+                self.seen[m] = (latest, stamp_of(latest.stamp))
+                began, before = stamp_of(latest.started), self.heard.get(m)
+                if before is None or before[0] != began:
+                    self.heard[m] = (began, now, before is not None)
 
-    @staticmethod
-    def _born(a, m: str) -> float:
-        """When module m's current process first spoke (the kit's `born`: its genom_state's publication
-        sequence number went back), system clock; -inf if the supervisor heard only one process."""
-        born = a.born(f"life_{m}")
-        return -float("inf") if born is None else born
+    def _began(self, m: str) -> float:
+        """When module m's current process started (its genom_state's `started`, system clock)."""
+        msg = self.seen[m][0]
+        return stamp_of(msg.started) if msg is not None else -float("inf")
 
     def silent(self, name: str) -> float:
         m = next(k for k, v in self.names.items() if v == name)
-        return time.monotonic() - self.seen[m][1]
+        return time.time() - self.seen[m][1]
 
     def lost(self, a, row, since: float | None = None) -> str:
         """The instance name of a module the row needs that shows no sign of life, or whose process
         began after `since` (system clock: a call sent then is lost with the process) ("" if none)."""
         self._update(a)
-        module, now = self.clients[row.client], time.monotonic()
+        module, now = self.clients[row.client], time.time()
         for m in (module,) + DRIVES.get(module, ()):
-            if since is not None and self._born(a, m) > since:
+            if since is not None and self._began(m) > since:
                 return self.names[m]
             if self._silent(m, now):
                 return self.names[m]
         return ""
 
     def starting(self, a, row) -> bool:
-        """A module the row needs began a new process (respawned) less than RESTART_SETTLE ago: wait
-        before sending."""
+        """A module the row needs was heard from a new process (respawned) less than RESTART_SETTLE ago:
+        wait before sending (from when it was heard, not when it spoke: discovery on a loaded machine may
+        take longer than RESTART_SETTLE, and a reply to a client the server has not matched is dropped)."""
+        self._update(a)
+        module, now = self.clients[row.client], time.monotonic()
+        return any(self.heard.get(m, (0, -1e9, False))[2] and now - self.heard[m][1] < RESTART_SETTLE
+                   for m in (module,) + DRIVES.get(module, ()))
+
+    def awaited(self, a, row) -> bool:
+        """A module the row needs has been silent since before the task began (it died meanwhile: `imap
+        up` respawns it), for less than COMEBACK_WAIT of the task: wait for its new process."""
+        self._update(a)
         module, now = self.clients[row.client], time.time()
-        return any(now - self._born(a, m) < RESTART_SETTLE for m in (module,) + DRIVES.get(module, ()))
+        return now - self.began < COMEBACK_WAIT and any(
+            self._silent(m, now) and self.seen[m][1] < self.began for m in (module,) + DRIVES.get(module, ()))
 
     def _silent(self, m: str, now: float) -> bool:
-        """No sign of life of module m for LOST_AFTER while the others were heard from."""
+        """No genom_state of module m published in the last LOST_AFTER (system clock) while the others
+        published since."""
         last = self.seen[m][1]
         heard = max(t for k, (_, t) in self.seen.items() if k != m)   # the others' latest sign of life
         return now - last > LOST_AFTER and heard - last > LOST_AFTER
@@ -133,7 +153,7 @@ class Watch:
     def _gone(self, a, call: Call) -> bool:
         """The call's module died after it was sent: a new process since, or silent for LOST_AFTER."""
         m = self.clients[call.client]
-        return self._born(a, m) > call.sent_at or self._silent(m, time.monotonic())
+        return self._began(m) > call.sent_at or self._silent(m, time.time())
 
     def cancel(self, a, call: Call) -> None:
         """Abort the remote activity of a call the supervisor gives up on (its module's genom_state
