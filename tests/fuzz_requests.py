@@ -27,7 +27,9 @@ JOINTS = ["base_x", "base_y", "base_theta", *ARM, "finger_a", "finger_b"]
 IDS = ["soup_can", "kitchen_table", "living_table", "", "nope", "x" * 300, "a b", "../etc/passwd", "ü", "-x", "."]
 ALL = {"/objmod/objects", "/qarm/state", "/fingm/state", "/gp/grasp", "/gp/path", "/xarm/trajectory",
        "/imap/state"}
-ARM_STATE = {"/qarm/state", "/fingm/state"}   # fingm reports the finger joints qarm moves
+# what an arm motion changes: fingm reports the finger joints qarm moves, and an object an earlier
+# attach of the run left held follows the tool in ObjMod's world
+ARM_STATE = {"/qarm/state", "/fingm/state", "/objmod/objects"}
 
 SPECIAL = [math.nan, math.inf, -math.inf, 1e308, -1e308, 5e-324, -5e-324, 0.0, -0.0, 1e-12, 1e9, -1e9]
 weird = st.one_of(st.sampled_from(SPECIAL), st.floats(allow_nan=True, allow_infinity=True))

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, Phase, given, settings, strategies as st
 
-from fuzz_requests import ALL, request
+from fuzz_requests import ALL, ARM_STATE, request
 from helpers import LATCHED, ClientNode, Graph
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -108,7 +108,7 @@ def _busy_request(k: int, node: ClientNode):
         q = 0.3 if k % 8 < 4 else 0.0
         return Busy("/qarm/goto", node.call_async(Goto, "/qarm/goto", speed_scale=0.05,
                                                   target=JointState(name=["j1"], position=[q])),
-                    {"/qarm/state"}, DEADLINE["qarm"])
+                    ARM_STATE, DEADLINE["qarm"])
     target = Pose()
     target.position.x, target.position.y, target.position.z, target.orientation.w = 0.0, 1.75, 0.72, 1.0
     return Busy("/imap/pick_and_place", node.call_async(PickAndPlace, "/imap/pick_and_place", object_id="soup_can",
