@@ -50,7 +50,9 @@ def state(a):
 def objects(a, extra=()):
     """ObjMod's objects (a held one at its leader's tool where gP's state of that robot puts it:
     the robot and what it holds seen at the same instant) and the request's extra obstacles."""
-    return a.ids.world.update(a.read("objects"), extra, robots.tools(a))
+    poster = a.read("objects")
+    held = poster is not None and any(o.held_by for o in poster.objects)
+    return a.ids.world.update(poster, extra, robots.tools(a) if held else None)
 
 
 def world(a, extra=()):

@@ -21,6 +21,7 @@ import time
 from dataclasses import dataclass
 
 from genom import GenomError
+from genom.convert import seconds
 from imap_interfaces.srv import AbortActivity
 
 LOST_AFTER = 6.0       # s without a module's genom_state
@@ -48,12 +49,8 @@ class Call:
     aborted: tuple = ()           # the remote activity ids aborted
 
 
-def stamp_of(t) -> float:
-    return t.sec + 1e-9 * t.nanosec
-
-
 def stamp(msg) -> float:
-    return stamp_of(msg.header.stamp) if msg is not None else 0.0
+    return seconds(msg.header.stamp) if msg is not None else 0.0
 
 
 def duration(trajectory) -> float:
@@ -78,15 +75,15 @@ class Watch:
         for m, (msg, _) in self.seen.items():
             latest = a.read(f"life_{m}")
             if latest is not None and latest is not msg:
-                self.seen[m] = (latest, stamp_of(latest.stamp))
-                began, before = stamp_of(latest.started), self.heard.get(m)
+                self.seen[m] = (latest, seconds(latest.stamp))
+                began, before = seconds(latest.started), self.heard.get(m)
                 if before is None or before[0] != began:
                     self.heard[m] = (began, now, before is not None)
 
     def _began(self, m: str) -> float:
         """When module m's current process started (its genom_state's `started`, system clock)."""
         msg = self.seen[m][0]
-        return stamp_of(msg.started) if msg is not None else -float("inf")
+        return seconds(msg.started) if msg is not None else -float("inf")
 
     def silent(self, name: str) -> float:
         m = next(k for k, v in self.names.items() if v == name)
