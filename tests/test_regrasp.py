@@ -133,6 +133,7 @@ def test_the_cube_turned_on_the_table_and_the_steps_reach_their_grasps(cube_worl
     """From upright to lying on its side 20 cm away; every step's configurations hold the tool at
     the grasp (1 mm) and are free by the independent coal check."""
     from dense_check import Independent
+    from gp_node import motions
 
     robot, model, obstacles, supports, graph = cube_world
     start = pose(xyz=(0.95, 0.0, 0.72 + 0.03))
@@ -150,6 +151,10 @@ def test_the_cube_turned_on_the_table_and_the_steps_reach_their_grasps(cube_worl
         lifted[2, 3] += regrasp.RELEASE_HEIGHT
         np.testing.assert_allclose(robot.frame_pose(s.release) @ in_tool, lifted, atol=1e-3)
         assert not Independent(robot, obstacles).collisions(s.grasp.configuration)
+        pre = s.grasp.configuration.copy()               # PP_op's straight approach, fingers pre-shaped
+        pre[robot.finger_idx] = motions.preshape(robot, pre[robot.finger_idx])
+        line = motions.approach_ends(robot, pre, pre, motions.APPROACH)
+        assert line[0] is not None and not any(Independent(robot, obstacles).collisions(q) for q in line)
         held = ("cube", model.mesh.vertices, model.mesh.faces, in_tool)
         assert not Independent(robot, obstacles, held).collisions(s.release)
         picked_at = s.place.pose

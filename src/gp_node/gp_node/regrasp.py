@@ -8,7 +8,7 @@ every other support), plus the start and the goal. A node is a pair (placement, 
 Grasp ∩ Placement: the hand clear of the obstacles at the grasp and, pre-shaped, along its approach
 line (the planner's vectorised hand test, approach_line) and a
 collision-free whole-robot configuration holding the object there (CT_op's placing_configuration)
-that also grasps it at rest. A transfer edge keeps the grasp and changes the placement (the robot
+that also grasps it at rest, the whole robot free along PP_op's straight approach to that grasp. A transfer edge keeps the grasp and changes the placement (the robot
 carries the object); a regrasp edge keeps the placement and changes the grasp (the robot lets go and
 grasps it again). A path's steps are its transfers, each a (grasp, placement).
 
@@ -31,7 +31,7 @@ import numpy as np
 from imap_robots import collision
 from imap_robots.scene import Scene
 
-from . import approach_line, placements as sp
+from . import approach_line, motions, placements as sp
 from .compatibility import RELEASE_HEIGHT, placing_configuration
 from .hand_obstacles import COLLIDES, UNKNOWN
 from .planner import Grasp, plan as plan_grasps
@@ -182,7 +182,16 @@ class Graph:
         pick[r.arm_idx] = r.arm_ik(place.pose @ self.frames[j], q[r.base_idx], q[r.arm_idx])[0]
         if np.isnan(pick).any() or not r.within_limits(pick)[0] or not self.scene.free(pick, self.data):
             return None
-        return Node(q, pick)
+        return Node(q, pick) if self._approach_free(pick) else None
+
+    def _approach_free(self, pick: np.ndarray) -> bool:
+        """The whole robot along PP_op's straight approach to `pick` (motions.approach_ends: the
+        fingers pre-shaped, the tool APPROACH m back along its Z) is free of the obstacles and of
+        itself (the hand alone was checked on its line by _clear; the arm's IK along it may not be)."""
+        goal = pick.copy()
+        goal[self.robot.finger_idx] = motions.preshape(self.robot, pick[self.robot.finger_idx])
+        line = motions.approach_ends(self.robot, goal, goal, motions.APPROACH)
+        return line[0] is not None and all(self.scene.free(p, self.data) for p in line)
 
     def grasp_at(self, j: int, pose: np.ndarray, q: np.ndarray) -> Grasp:
         """Grasp j of the set in the world with the object at `pose`, configuration q."""
