@@ -72,6 +72,29 @@ def test_batched_l1_agrees_with_qhull_on_random_grasps(mu, m):
     np.testing.assert_allclose(q, ref, rtol=0, atol=1e-9)
 
 
+def test_batched_hold_quality_agrees_with_qhull_and_is_lower_off_the_mass_centre():
+    """The hold quality (the hull cut by pure forces at the mass centre) against qhull's facets on
+    random grasps; on a box, a grasp 6 cm off the mass centre resists less force there than one
+    through it (thesis 3.2), while the plain L1 barely sees the offset."""
+    from gp_node.quality import hold_quality
+
+    rng = np.random.default_rng(5)
+    pts = rng.normal(size=(600, 3, 3))
+    nrm = -pts + 0.3 * rng.normal(size=(600, 3, 3))
+    nrm /= np.linalg.norm(nrm, axis=2, keepdims=True)
+    center, radius = rng.normal(size=3) * 0.3, 1.7
+    wrenches = primitive_wrenches(pts, nrm, center, radius, MU, 8)
+    ref = np.array([hold_quality(w) for w in wrenches])
+    q, hold = l1_qualities(pts, nrm, center, radius, MU, 8, hold=True)
+    assert (ref > 0).sum() >= 50
+    np.testing.assert_allclose(hold, ref, rtol=1e-7, atol=1e-9)
+    assert (hold >= q - 1e-12).all()
+    centred, off = box_contacts(0.0), box_contacts(0.06)
+    (l1c, l1o), (hc, ho) = l1_qualities(np.array([centred[0], off[0]]), np.array([centred[1], off[1]]),
+                                        np.zeros(3), 0.15, MU, hold=True)
+    assert ho < 0.8 * hc and l1o > 0.8 * l1c, (hc, ho, l1c, l1o)
+
+
 def test_batched_l1_on_symmetric_box_grasps():
     """Parallel normals, coplanar contacts: degenerate hulls (merged facets) agree too."""
     pts, nrm = zip(*[box_contacts(x) for x in np.linspace(-0.12, 0.12, 25)])

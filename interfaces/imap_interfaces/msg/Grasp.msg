@@ -11,6 +11,9 @@ float64 quality                    # L1 quality x penalty
 float64 quality_l1                 # Ferrari-Canny L1 (torques scaled by 1/r)
 float64 quality_linf               # L-infinity measure
 float64 penalty                    # facet-region penalty factor in (0, 1]
-float64 quality_robust             # expected L1 under contact, normal and friction perturbations (ranking value)
+float64 quality_hold               # the largest force at the mass centre resisted in every direction (per unit
+                                   # contact force: the wrench hull cut by the pure forces; gravity, a carry)
+float64 quality_robust             # expected hold quality under contact, normal and friction perturbations
+                                   # (the ranking value)
 bool force_closure
 sensor_msgs/JointState configuration   # base, arm and fingers (empty in free-hand mode)

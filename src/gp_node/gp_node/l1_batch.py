@@ -31,19 +31,24 @@ E1, E2, E3 = (slice(None), slice(None), None, None), (slice(None), None, slice(N
 PERMUTATIONS = [(0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)]
 
 
-def l1_qualities(points, normals, center, radius, mu: float, m: int = 8) -> np.ndarray:
+def l1_qualities(points, normals, center, radius, mu: float, m: int = 8, hold: bool = False):
     """(N,) L1 quality of each grasp (contacts (N, 3, 3), inward unit normals), torques over r.
 
-    Same value as quality.l1_quality(force_closure.primitive_wrenches(...)) for each grasp."""
+    Same value as quality.l1_quality(force_closure.primitive_wrenches(...)) for each grasp. `hold`:
+    also (N,) the hold quality, the same hull cut by the pure forces at the mass centre (zero torque):
+    the largest force there, in every direction, that a unit sum of contact forces resists (gravity
+    and the accelerations of a carry act on the mass centre; thesis 3.2: the nearer the mass centre,
+    the lower the forces that keep the object). A facet a . w <= b, a = (v, omega), bounds the cut at
+    b / |v|; the least over the facets is its inradius, >= the L1 quality."""
     points = np.asarray(points, float).reshape(-1, 3, 3)
     normals = np.asarray(normals, float).reshape(-1, 3, 3)
     radius = np.broadcast_to(np.asarray(radius, float), (len(points),))
     c = (points - center) / radius[:, None, None]
     f = cone_edges(normals, mu, m, points)                       # (N, 3, m, 3)
-    out = np.zeros(len(points))
+    out = np.zeros((2, len(points)))
     for i in range(0, len(points), CHUNK):
-        out[i:i + CHUNK] = _chunk(f[i:i + CHUNK], c[i:i + CHUNK], normals[i:i + CHUNK])
-    return out
+        out[:, i:i + CHUNK] = _chunk(f[i:i + CHUNK], c[i:i + CHUNK], normals[i:i + CHUNK])
+    return (out[0], out[1]) if hold else out[0]
 
 
 def _dot(x, y):
@@ -62,11 +67,13 @@ def _twist(g, c):
     return np.concatenate([g[:, :, 0] - np.cross(omega, c[:, None, 0]), omega], -1)
 
 
-def _least_offset(b, norm_a, sides, scale):
-    """Least b / |a| over the candidates whose polygons all lie on one side (both senses)."""
-    tol = TOL * norm_a * scale.reshape((-1,) + (1,) * (b.ndim - 1))
-    below = np.logical_and.reduce([s >= -tol for s in sides]) & (norm_a > 0)
-    above = np.logical_and.reduce([s <= tol for s in sides]) & (norm_a > 0)
+def _least_offset(b, norm_a, sides, scale, norm_tol=None):
+    """Least b / |a| over the candidates whose polygons all lie on one side (both senses); the
+    one-side tests' tolerance scaled by `norm_tol` (default |a|)."""
+    norm_tol = norm_a if norm_tol is None else norm_tol
+    tol = TOL * norm_tol * scale.reshape((-1,) + (1,) * (b.ndim - 1))
+    below = np.logical_and.reduce([s >= -tol for s in sides]) & (norm_tol > 0)
+    above = np.logical_and.reduce([s <= tol for s in sides]) & (norm_tol > 0)
     with np.errstate(divide="ignore", invalid="ignore"):
         off = np.minimum(np.where(below, b / norm_a, np.inf), np.where(above, -b / norm_a, np.inf))
     return off.reshape(len(b), -1).min(1)
@@ -101,16 +108,21 @@ def _chunk(f, c, n):
     for i in range(3):
         g[:, i, :, i] = e[:, i]
     basis = np.concatenate([_twist(n[:, None], c), _twist(g.reshape(k, 3 * m, 3, 3), c)], 1)
-    gram = np.einsum("nik,njk->nij", basis, basis)
-    g0, gl = gram[:, 0, 1:].reshape(k, 3, m), gram[:, 1:, 1:].reshape(k, 3, m, 3, m)
     diag = np.arange(m)
-    norm_a = np.sqrt(np.maximum(
-        b * (b * gram[:, 0, 0, None, None, None] + 2 * (l1 * g0[:, 0][E1] + l2 * g0[:, 1][E2] + l3 * g0[:, 2][E3]))
-        + l1 * (l1 * gl[:, 0, diag, 0, diag][E1] + 2 * l2 * gl[:, 0, :, 1, :, None] + 2 * l3 * gl[:, 0, :, 2, None, :])
-        + l2 * (l2 * gl[:, 1, diag, 1, diag][E2] + 2 * l3 * gl[:, 1, None, :, 2, :])
-        + l3 * l3 * gl[:, 2, diag, 2, diag][E3], 0.0))
+
+    def norm(gram):
+        g0, gl = gram[:, 0, 1:].reshape(k, 3, m), gram[:, 1:, 1:].reshape(k, 3, m, 3, m)
+        return np.sqrt(np.maximum(
+            b * (b * gram[:, 0, 0, None, None, None] + 2 * (l1 * g0[:, 0][E1] + l2 * g0[:, 1][E2] + l3 * g0[:, 2][E3]))
+            + l1 * (l1 * gl[:, 0, diag, 0, diag][E1] + 2 * l2 * gl[:, 0, :, 1, :, None] + 2 * l3 * gl[:, 0, :, 2, None, :])
+            + l2 * (l2 * gl[:, 1, diag, 1, diag][E2] + 2 * l3 * gl[:, 1, None, :, 2, :])
+            + l3 * l3 * gl[:, 2, diag, 2, diag][E3], 0.0))
+    norm_a = norm(np.einsum("nik,njk->nij", basis, basis))
+    norm_v = norm(np.einsum("nik,njk->nij", basis[..., :3], basis[..., :3]))   # the force part (hold)
     kappa = _dot(e, n[:, :, None])                  # b - g_i . n_i = -l_i kappa_i at the polygon's centre
-    best = _least_offset(b, norm_a, [-l1 * kappa[:, 0][E1], -l2 * kappa[:, 1][E2], -l3 * kappa[:, 2][E3]], scale)
+    sides = [-l1 * kappa[:, 0][E1], -l2 * kappa[:, 1][E2], -l3 * kappa[:, 2][E3]]
+    best = _least_offset(b, norm_a, sides, scale)
+    hold = _least_offset(b, norm_v, sides, scale, norm_a)
 
     # polygon i whole (g_i = b n_i, v = b n_i - omega x c_i), an edge of j, a vertex of k
     for i, j, kk in PERMUTATIONS:
@@ -123,11 +135,14 @@ def _chunk(f, c, n):
         omega = -(np.cross((s1[..., None] * r2 - s2[..., None] * r1)[:, :, None], r3[:, None])
                   + s3[:, None, :, None] * r12[:, :, None])
         v = bb[..., None] * n[:, i, None, None] - np.cross(omega, c[:, i, None, None])
+        norm_v = np.sqrt(_dot(v, v))
         norm = np.sqrt(_dot(v, v) + _dot(omega, omega))
         sides = [bb * (1 - _dot(n[:, i], n[:, j])[:, None, None]) - _dot(omega, np.cross(dj, n[:, j])[:, None, None])]
         for nb in (np.roll(f[:, kk], 1, 1), np.roll(f[:, kk], -1, 1)):           # the vertex's neighbours
             sides.append(bb * (1 - _dot(nb, n[:, i, None])[:, None]) - _dot(omega, np.cross(dk[:, None], nb)[:, None]))
         best = np.minimum(best, _least_offset(bb, norm, sides, scale))
-    q = np.maximum(best, 0.0)
-    q[collinear | one_side | ~np.isfinite(q)] = 0.0
-    return q
+        hold = np.minimum(hold, _least_offset(bb, norm_v, sides, scale, norm))
+    q, h = np.maximum(best, 0.0), np.maximum(hold, 0.0)
+    zero = collinear | one_side | ~np.isfinite(q) | (q <= 0)
+    q[zero], h[zero | ~np.isfinite(h)] = 0.0, 0.0
+    return q, h

@@ -12,7 +12,7 @@ def grasp_msg(robot, obj_id, g, free_hand) -> Grasp:
                 contacts=convert.point_msgs(g.contacts), normals=convert.vector_msgs(g.normals),
                 facets=[int(k) for k in g.faces], quality=g.quality, quality_l1=g.quality_l1,
                 quality_linf=g.quality_linf, penalty=g.penalty, force_closure=True,
-                quality_robust=g.quality_robust)
+                quality_robust=g.quality_robust, quality_hold=g.quality_hold)
     if g.configuration is not None and not free_hand:
         msg.configuration = convert.joint_state(robot, g.configuration)
     return msg

@@ -7,8 +7,11 @@
    the approach line the robot will execute and opened there to let go: approach_line), then
    (whole-robot mode) a base placement, the arm's IK and a collision-free robot from which the arm
    can make the straight approach and lift; the first `collect` that pass are kept;
-5. quality: Ferrari-Canny L1 x facet penalty, and the robust quality (robust_quality: the
-   expected L1 under contact, normal and friction perturbations) that ranks them best first.
+5. quality: Ferrari-Canny L1 x facet penalty, the hold quality (l1_batch: the force at the mass
+   centre the grasp resists in every direction: gravity and a carry's accelerations act there, the
+   task wrench space of 3.1 [Borst 04], and 3.2's "grasp near the mass centre"), and the robust
+   quality (robust_quality: the expected hold quality under contact, normal and friction
+   perturbations) that ranks them best first.
 The seed drives every random choice, free hand or whole robot: the frames' perturbations
 (frames.perturbed), the base placements and the robust quality's draws; the same seed gives the
 same grasps.
@@ -50,7 +53,8 @@ class Grasp:
     quality_l1: float
     penalty: float
     quality_linf: float = 0.0
-    quality_robust: float = 0.0   # expected L1 under perturbations: the ranking value
+    quality_robust: float = 0.0   # expected hold quality under perturbations: the ranking value
+    quality_hold: float = 0.0     # the hold quality (l1_batch: the force at the mass centre resisted)
     configuration: np.ndarray | None = None
 
 
@@ -258,7 +262,8 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
     tq = time.perf_counter()
     found, sec["robust"] = _grasps(obj, pose, found, friction, m, rng)
     sec["quality"] = time.perf_counter() - tq          # both qualities; "robust": the robust one
-    found.sort(key=lambda g: -g.quality_robust)  # breaks the mirror ties of the plain quality
+    found.sort(key=lambda g: -g.quality_robust)  # holds best against gravity and the carry's
+                                                 # accelerations; breaks the plain quality's mirror ties
     counts.seconds = dict(sec, total=time.perf_counter() - t0)
     return found, counts
 
@@ -276,23 +281,25 @@ def palm_clear(robot, hand, obj, pose, frames, meshes) -> np.ndarray:
 
 
 def _grasps(obj, pose, found, mu, m, rng) -> tuple[list[Grasp], float]:
-    """The collected candidates as grasps in the world, with their quality (L1 x penalty) and
-    robust quality (robust_quality.robust_l1, drawn from `rng`); and the seconds of the latter."""
+    """The collected candidates as grasps in the world, with their quality (L1 x penalty), hold
+    quality and robust quality (the expected hold quality, robust_quality.robust_l1, drawn from
+    `rng`); and the seconds of the latter."""
     if not found:
         return [], 0.0
     from .gripper3 import R_F
 
     c = concatenate([k for k, _ in found])
-    l1 = l1_qualities(c.points, c.normals, obj.inertia.center, obj.inertia.radius, mu, m)
+    l1, hold = l1_qualities(c.points, c.normals, obj.inertia.center, obj.inertia.radius, mu, m, hold=True)
     penalty = facet_penalty(obj.mesh, c.points, c.faces, min_radius=R_F)
     t = time.perf_counter()
-    robust = robust_l1(obj.caster, c.points, c.normals, obj.inertia.center, obj.inertia.radius, mu, rng)
+    _, robust = robust_l1(obj.caster, c.points, c.normals, obj.inertia.center, obj.inertia.radius, mu, rng,
+                          hold=True)
     t = time.perf_counter() - t
     rot = pose[:3, :3]
     return [Grasp(frame=pose @ c.frames[i], contacts=(rot @ c.points[i].T).T + pose[:3, 3],
                   normals=(rot @ c.normals[i].T).T, faces=c.faces[i], fingers=c.fingers[i],
                   quality=float(l1[i] * penalty[i]), quality_l1=float(l1[i]), penalty=float(penalty[i]),
-                  quality_robust=float(robust[i]), configuration=q)
+                  quality_robust=float(robust[i]), quality_hold=float(hold[i]), configuration=q)
             for i, (_, q) in enumerate(found)], t
 
 

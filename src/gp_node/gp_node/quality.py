@@ -31,6 +31,23 @@ def l1_quality(wrenches: np.ndarray) -> float:
     return float(max(offsets.min(), 0.0))
 
 
+def hold_quality(wrenches: np.ndarray) -> float:
+    """The hull conv(wrenches) (K, 6) cut by the pure forces (zero torque): the distance from the
+    origin to the cut's boundary (l1_batch's `hold`, by qhull); 0 if the origin is not inside."""
+    try:
+        hull = ConvexHull(wrenches, qhull_options="Q0")
+    except (QhullError, ValueError):
+        try:
+            hull = ConvexHull(wrenches)
+        except (QhullError, ValueError):
+            return 0.0
+    offsets, forces = -hull.equations[:, -1], np.linalg.norm(hull.equations[:, :3], axis=1)
+    if offsets.min() <= 0:
+        return 0.0
+    with np.errstate(divide="ignore"):
+        return float((offsets / forces).min())
+
+
 def linf_quality(wrenches: np.ndarray, contacts: int = 3) -> float:
     """L-infinity measure (each normal force at most 1): the hull of the Minkowski sum of the
     contacts' wrench sets conv({0} U W_i): sums of one primitive wrench, or none, per contact."""

@@ -189,7 +189,8 @@ class Graph:
         g, rot = self.grasps[j], pose[:3, :3]
         return Grasp(frame=pose @ g.frame, contacts=g.contacts @ rot.T + pose[:3, 3], normals=g.normals @ rot.T,
                      faces=g.faces, fingers=g.fingers, quality=g.quality, quality_l1=g.quality_l1,
-                     penalty=g.penalty, quality_linf=g.quality_linf, configuration=q)
+                     penalty=g.penalty, quality_linf=g.quality_linf, quality_robust=g.quality_robust,
+                     quality_hold=g.quality_hold, configuration=q)
 
 
 class Graphs:

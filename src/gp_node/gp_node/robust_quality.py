@@ -6,7 +6,9 @@ plane, then cast back onto the mesh along the inward normal: the perturbed point
 gives its normal, so a contact near an edge or on a curved patch sees the surface it may slide
 to), its normal is then turned by a Gaussian angle of `normal` rad, and the friction coefficient
 is drawn around mu (`friction`, relative); the L1 quality (eq. 3.14-3.16, l1_batch) of every
-sample is computed in one batch (m = EDGES cone edges: a few ms for 20 grasps) and averaged, a contact that falls off the surface counting 0.
+sample is computed in one batch (m = EDGES cone edges: a few ms for 20 grasps) and averaged, a
+contact that falls off the surface counting 0; the hold quality (l1_batch) of the same samples too:
+its expectation is gP's ranking value (planner).
 All grasps x samples at once; the draws come from the request's seeded generator.
 """
 from __future__ import annotations
@@ -33,14 +35,15 @@ def _tangents(n):
 
 def robust_l1(caster, points, normals, center, radius, mu: float, rng, m: int = EDGES,
               samples: int = SAMPLES, position: float = POSITION, normal: float = NORMAL,
-              friction: float = FRICTION) -> np.ndarray:
+              friction: float = FRICTION, hold: bool = False):
     """(N,) expected L1 quality of grasps (contacts (N, 3, 3), inward unit normals, object frame)
-    over `samples` perturbations each."""
+    over `samples` perturbations each; `hold`: and (N,) the expected hold quality (l1_batch: the
+    force at the mass centre it resists in every direction), of the same samples."""
     points = np.asarray(points, float).reshape(-1, 3, 3)
     normals = np.asarray(normals, float).reshape(-1, 3, 3)
     n = len(points)
     if not n:
-        return np.zeros(0)
+        return (np.zeros(0), np.zeros(0)) if hold else np.zeros(0)
     p = np.repeat(points[:, None], samples, 1)                          # (N, S, 3, 3)
     nin = np.repeat(normals[:, None], samples, 1)
     t1, t2 = _tangents(nin)
@@ -56,6 +59,7 @@ def robust_l1(caster, points, normals, center, radius, mu: float, rng, m: int = 
     turned /= np.linalg.norm(turned, axis=-1, keepdims=True)
     mus = np.maximum(mu * (1 + rng.normal(0, friction, n * samples)), 1e-3).reshape(-1, 1, 1, 1)
     radius = np.repeat(np.broadcast_to(np.asarray(radius, float), (n,)), samples)
-    q = l1_qualities(on.reshape(-1, 3, 3), turned.reshape(-1, 3, 3), center, radius, mus, m)
-    q = np.where(hit.all(-1).reshape(-1), q, 0.0)
-    return q.reshape(n, samples).mean(1)
+    q, h = l1_qualities(on.reshape(-1, 3, 3), turned.reshape(-1, 3, 3), center, radius, mus, m, hold=True)
+    kept = hit.all(-1).reshape(-1)
+    q, h = (np.where(kept, x, 0.0).reshape(n, samples).mean(1) for x in (q, h))
+    return (q, h) if hold else q
