@@ -441,3 +441,51 @@ def test_refusals_leave_the_world_unchanged_and_the_module_running(objmod_graph,
         assert (reply.success, reply.exception) == (False, "objmod::attached"), (name, reply.detail)
     assert client.call(Detach, "/objmod/detach", id="mug").success
     assert world_summary(poster(client)) == before
+
+
+def test_a_publish_built_before_a_detach_is_not_written_after_it():
+    """Two publishes at once (the follow task's, the detach's): the latched /objmod/objects ends with
+    the later world, the object let go. The first publish is held inside its write; the detach's runs
+    meanwhile (in the old code it finished first and the follow task's stale 'attached' came last)."""
+    import threading
+    from types import SimpleNamespace
+
+    from rclpy.clock import Clock, ClockType
+
+    from objmod_node import node as objmod
+
+    written, in_write, go, detached = [], threading.Event(), threading.Event(), threading.Event()
+
+    def write(poster, msg):
+        if poster == "objects" and any(o.id == "cube" for o in msg.objects):
+            if threading.current_thread().name == "follow":
+                in_write.set()
+                assert go.wait(30)
+            written.append(next(o.attached for o in msg.objects if o.id == "cube"))
+
+    clock = Clock(clock_type=ClockType.SYSTEM_TIME)
+    fake_node = SimpleNamespace(get_clock=lambda: clock, count_subscribers=lambda topic: 1,
+                                get_fully_qualified_name=lambda: "/objmod")
+    params = SimpleNamespace(scene="", qarm="qarm", qarm2="qarm2", end_effector="gripper3", end_effector2="gripper3",
+                             max_faces=100000, max_file_bytes=10**8)
+    c = SimpleNamespace(params=params, module=SimpleNamespace(node=fake_node), write=write)
+    ids = objmod.init(c)
+    ids.world.load(box_model(pose=translation(1.0, 0.0, 0.75)))
+    ids.world.attach("cube", translation(1.0, 0.0, 0.85))
+
+    def let_go():
+        with ids.lock:
+            ids.world.detach("cube")
+        objmod.publish(c)
+        detached.set()
+
+    follow = threading.Thread(target=objmod.publish, args=(c,), name="follow")
+    follow.start()
+    assert in_write.wait(30)
+    detach = threading.Thread(target=let_go, name="detach")
+    detach.start()
+    detached.wait(2.0)      # the old code wrote the detach's poster here; the fixed one waits its turn
+    go.set()
+    follow.join(30)
+    detach.join(30)
+    assert written[-1] is False and written == [True, False]

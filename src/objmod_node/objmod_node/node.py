@@ -51,7 +51,7 @@ def _scene_models(path: str, limits: L.Limits):
 
 
 def init(m):
-    ids = SimpleNamespace(world=World(), cache=MessageCache(), lock=threading.Lock(),
+    ids = SimpleNamespace(world=World(), cache=MessageCache(), lock=threading.Lock(), writing=threading.Lock(),
                           robots={m.params.qarm: (load(m.params.end_effector), "state"),
                                   m.params.qarm2: (load(m.params.end_effector2), "state2")}, last_states={},
                           limits=L.Limits(int(m.params.max_faces), int(m.params.max_file_bytes)),
@@ -72,23 +72,28 @@ def publish(c, moving: bool = False) -> None:
     model, its mesh as flat arrays) when a model changed (the set of (id, revision)), then
     /objmod/poses (every model without its mesh); /objmod/objects (every model whole: the
     contract's poster) too, except for the moves of a held object (`moving`) while nobody reads it
-    (then written at the next period it has a reader)."""
+    (then written at the next period it has a reader).
+
+    One publish at a time (`ids.writing`), built and written in turn: the follow task's posters,
+    built before a detach and written after the detach's, left the latched /objmod/objects saying
+    the object was still held (a full run's bag). The world's lock is held only while building."""
     ids = c.ids
-    with ids.lock:
-        models = [(x, ids.world.attached.get(x.id)) for x in ids.world.models.values()]
-        ids.cache.forget_others([x.id for x, _ in models])
-        keys = [(x.id, x.revision) for x, _ in models]
-        forms = [LIGHT] + ([FLAT] if keys != ids.mesh_keys else [])
-        ids.mesh_keys, ids.objects_stale = keys, moving and not _readers(c, "objects")
-        if not ids.objects_stale:
-            forms.append(WHOLE)
-        msgs = {form: Objects(objects=[ids.cache.model_msg(x, in_tool, form, ids.world.holders.get(x.id))
-                                       for x, in_tool in models]) for form in forms}
-    stamp = c.module.node.get_clock().now().to_msg()
-    for form, poster in ((FLAT, "meshes"), (LIGHT, "poses"), (WHOLE, "objects")):
-        if form in msgs:
-            msgs[form].header.stamp, msgs[form].header.frame_id = stamp, "world"
-            c.write(poster, msgs[form])
+    with ids.writing:
+        with ids.lock:
+            models = [(x, ids.world.attached.get(x.id)) for x in ids.world.models.values()]
+            ids.cache.forget_others([x.id for x, _ in models])
+            keys = [(x.id, x.revision) for x, _ in models]
+            forms = [LIGHT] + ([FLAT] if keys != ids.mesh_keys else [])
+            ids.mesh_keys, ids.objects_stale = keys, moving and not _readers(c, "objects")
+            if not ids.objects_stale:
+                forms.append(WHOLE)
+            msgs = {form: Objects(objects=[ids.cache.model_msg(x, in_tool, form, ids.world.holders.get(x.id))
+                                           for x, in_tool in models]) for form in forms}
+        stamp = c.module.node.get_clock().now().to_msg()
+        for form, poster in ((FLAT, "meshes"), (LIGHT, "poses"), (WHOLE, "objects")):
+            if form in msgs:
+                msgs[form].header.stamp, msgs[form].header.frame_id = stamp, "world"
+                c.write(poster, msgs[form])
 
 
 def _readers(c, poster: str) -> int:
