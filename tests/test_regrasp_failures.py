@@ -88,7 +88,8 @@ def test_an_abort_during_the_carry_to_the_intermediate_placement_puts_the_box_do
         aid = next(a.id for a in client.latest(GenomState, "/imap/genom_state", timeout=60, where=lambda m: any(
             a.request == "pick_and_place" for a in m.activities)).activities if a.request == "pick_and_place")
         _wait_for(states, task, "rg_carry", timeout=900)   # the box attached, on its way to the intermediate placement
-        assert client.call(AbortActivity, "/imap/abort_activity", id=aid).success
+        # the abort's reply comes when the task ended (GenoM): after the box is put back down
+        assert client.call(AbortActivity, "/imap/abort_activity", id=aid, timeout=600).success
         reply = client.wait(task, 600)
         assert not reply.success and reply.exception == "genom::interrupted", (reply.exception, reply.detail)
         called = [c.state for c in reply.calls]

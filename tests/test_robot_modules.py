@@ -159,6 +159,20 @@ def test_stop_and_a_new_motion_interrupt_a_running_one(robot_graph, client):
     assert goto(client, ["base_x"], [0.0]).success
 
 
+def test_a_second_stop_waits_for_the_first_and_both_succeed(robot_graph, client):
+    """The supervisor's halt and xarm's own stop of an aborted track reach qarm together: the later
+    stop queues behind the braking one (queues=["stop"]); neither replies genom::interrupted."""
+    home(client)
+    far = client.call_async(Goto, "/qarm/goto", target=JointState(name=["base_x"], position=[20.0]))
+    client.latest(JointState, "/qarm/state", 30, where=lambda m: np.abs(m.velocity).max() > 0.05)   # moving
+    stops = [client.call_async(Stop, "/qarm/stop") for _ in range(2)]
+    replies = [client.wait(f, 30) for f in stops]
+    assert all(r.success for r in replies), [(r.exception, r.detail) for r in replies]
+    assert client.wait(far, 30).exception == "genom::interrupted"
+    assert np.allclose(state(client).velocity, 0.0)
+    assert goto(client, ["base_x"], [0.0]).success
+
+
 def test_xarm_plans_within_limits_and_qarm_ends_on_the_last_configuration(robot_graph, client):
     home(client)
     q0 = q_now(client)

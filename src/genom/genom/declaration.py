@@ -122,7 +122,9 @@ class Activity:
     `genom::busy` while an instance of it runs. An optional `stop` codel runs on interruption;
     an interrupted activity that has not ended `stop_timeout` s later is failed by the kit with
     `genom::internal_error` ("did not stop"). Like a control request, it may end only with an
-    exception it `throws` or a kit `genom::*` one.
+    exception it `throws` or a kit `genom::*` one. `queues` names requests it waits behind instead:
+    their running activities end as they would, then this one starts (a second stop of the arm
+    waits for the first's brake, and neither replies `genom::interrupted`).
     """
 
     name: str
@@ -135,6 +137,7 @@ class Activity:
     allow_nan: bool = False
     start: str = "start"
     stop_timeout: float = STOP_TIMEOUT
+    queues: Sequence[str] = ()
 
 
 @dataclass(frozen=True)

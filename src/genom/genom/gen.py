@@ -42,6 +42,8 @@ def _request(component: Component, service) -> list[str]:
         attrs.append("codels " + ", ".join(service.codels))
         if service.interrupts:
             attrs.append("interrupts " + ", ".join(service.interrupts))
+        if service.queues:
+            attrs.append("waits behind " + ", ".join(service.queues))
         if service.stop_timeout != STOP_TIMEOUT:
             attrs.append(f"stop within {service.stop_timeout:g} s")
     if service.validate:

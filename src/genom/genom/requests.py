@@ -92,15 +92,17 @@ class Requests:
     def _start(self, service: Activity, req, rep) -> RunningActivity:
         with self._lock:
             running = [a for a in self._activities.values() if not a.stop_requested]
-            if service.name not in service.interrupts and any(a.request == service.name for a in running):
+            if service.name not in (*service.interrupts, *service.queues) and \
+                    any(a.request == service.name for a in running):
                 raise GenomError("genom::busy", f"{service.name} is already running")
-            victims = [a for a in running if a.request in service.interrupts]
+            victims = [a for a in running if a.request in service.interrupts and a.request not in service.queues]
+            ahead = [a for a in self._activities.values() if a.request in service.queues and not a.ended.is_set()]
             for a in victims:
                 a.stop_requested = True
                 a.stop_time = a.stop_time or time.monotonic()
             aid = self._next_id
             self._next_id += 1
-            act = RunningActivity(self, service, aid, req, rep, victims)
+            act = RunningActivity(self, service, aid, req, rep, victims + ahead)
             if hasattr(rep, "activity_id"):
                 rep.activity_id = aid
             self._activities[aid] = act

@@ -212,7 +212,7 @@ component = Component(
                  throws=["unknown_joint", "joint_limit", "speed_limit", "not_time_ordered",
                          "nonholonomic", "start_mismatch"],
                  codels={"start": track_start, "main": _main, "stop": _stop}),
-        Activity("stop", Stop, task="servo", interrupts=MOTIONS,
+        Activity("stop", Stop, task="servo", interrupts=MOTIONS, queues=["stop"],   # a stop waits for a stop
                  codels={"start": stop_start, "brake": stop_brake, "stop": _stop}),
         Activity("move_fingers", Goto, task="servo", interrupts=["move_fingers"],
                  validate=check_fingers, throws=["unknown_joint", "joint_limit"],
