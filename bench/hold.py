@@ -259,7 +259,9 @@ def run_set(robot, hand, label, items, top):
         plain = max(grasps, key=lambda g: g.quality)
         verdicts = [simulate(parts, g, hand, density) for g in grasps[:top]]
         v_plain = verdicts[0] if plain is grasps[0] else simulate(parts, plain, hand, density)
-        rows.append((name, dt, verdicts[0], v_plain, verdicts))
+        mass = MASS.get(name, DENSITY * obj.mesh.volume)
+        offset = np.linalg.norm(grasps[0].contacts.mean(0) - obj.inertia.center)
+        rows.append((name, dt, verdicts[0], v_plain, verdicts, (mass, offset, grasps[0].quality_hold)))
         print(f"  {name:<28} best {verdicts[0][0]:<8} drift {1e3 * verdicts[0][1]:6.1f} mm; plain-L1 best "
               f"{v_plain[0]:<8}; top {top}: {sum(v[0] == 'held' for v in verdicts)}/{len(verdicts)} held "
               f"({1e3 * dt:.0f} ms planning)", flush=True)
@@ -271,8 +273,12 @@ def run_set(robot, hand, label, items, top):
           f"plain-L1 best held {sum(r[3][0] == 'held' for r in found)}/{len(found)}; top {top} held "
           f"{sum(v[0] == 'held' for v in tops)}/{len(tops)} ({100 * sum(v[0] == 'held' for v in tops) / max(len(tops), 1):.1f}%)")
     for r in found:
-        if r[2][0] != "held":
-            print(f"   miss: {r[0]}: {r[2][0]}, drift {1e3 * r[2][1]:.1f} mm")
+        if r[2][0] != "held":   # why: the weight's moment about the grasp, the load against the grip's friction
+            mass, offset, hold = r[5]
+            load = mass * (9.81 + SHAKE) / (MU * FORCE * (2 if hand == "gripper3" else 3))
+            print(f"   miss: {r[0]}: {r[2][0]}, drift {1e3 * r[2][1]:.1f} mm; {mass:.3f} kg, contacts' centre "
+                  f"{1e3 * offset:.0f} mm from the mass centre (weight's moment {mass * 9.81 * offset:.3f} N m), "
+                  f"load {100 * load:.0f}% of the grip's friction, hold quality {hold:.4f}")
 
 
 def main():
