@@ -105,8 +105,9 @@ def test_objmod_s_requests_name_the_robot_and_its_poster_says_who_holds_it():
     box = trimesh.creation.box((0.05, 0.05, 0.1))
     world = World()
     world.load(build("can", "box:", box.vertices, box.faces, _at(1.0, 0.0, 0.8)))
-    ids = SimpleNamespace(world=world, cache=MessageCache(), lock=threading.Lock(), last_states={},
-                          mesh_keys=None, objects_stale=False, robots={"qarm": (robot, "state"), "qarm2": (robot, "state2")})
+    ids = SimpleNamespace(world=world, cache=MessageCache(), lock=threading.Lock(), writing=threading.Lock(),
+                          last_states={}, mesh_keys=None, objects_stale=False,
+                          robots={"qarm": (robot, "state"), "qarm2": (robot, "state2")})
     posters = {}
     c = SimpleNamespace(ids=ids, params=SimpleNamespace(qarm="qarm", human="human"),
                         inputs={"state": state(0.0), "state2": state(2.0)},

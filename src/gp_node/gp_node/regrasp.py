@@ -8,7 +8,8 @@ every other support), plus the start and the goal. A node is a pair (placement, 
 Grasp ∩ Placement: the hand clear of the obstacles at the grasp and, pre-shaped, along its approach
 line (the planner's vectorised hand test, approach_line) and a
 collision-free whole-robot configuration holding the object there (CT_op's placing_configuration)
-that also grasps it at rest, the whole robot free along PP_op's straight approach to that grasp. A transfer edge keeps the grasp and changes the placement (the robot
+that also grasps it at rest, the whole robot free along PP_op's straight approach to that
+grasp. A transfer edge keeps the grasp and changes the placement (the robot
 carries the object); a regrasp edge keeps the placement and changes the grasp (the robot lets go and
 grasps it again). A path's steps are its transfers, each a (grasp, placement).
 
