@@ -177,8 +177,8 @@ def test_no_transfer_path_puts_the_object_back_on_the_nearest_support_and_ends_w
 
     def answer(fake, client, req):
         if client == "PP_op":
-            plans.append(req.holding)
-            if req.holding and len([h for h in plans if h]) <= 2:   # the transfers to the target
+            plans.append(req)
+            if req.holding and len([r for r in plans if r.holding]) <= 3:   # the transfers to the target
                 return _fail(client, "gp::no_path")
         return _ok(fake, client, req)
     fake = Fake(answer)
@@ -186,9 +186,22 @@ def test_no_transfer_path_puts_the_object_back_on_the_nearest_support_and_ends_w
     assert name == "imap::no_path" and "gp::no_path" in detail
     assert "can rests on living_table" in detail and "released" in detail
     assert fake.states[fake.states.index("transfer"):] == [
-        "transfer", "transfer_along", "put_back", "put_back_placements", "put_back_check", "put_back_transfer", "put_back_carry",
-        "put_back_open", "put_back_detach", "put_back_retreat", "put_back_leave"]
+        "transfer", "transfer_along", "transfer_again", "put_back", "put_back_placements", "put_back_check",
+        "put_back_transfer", "put_back_carry", "put_back_open", "put_back_detach", "put_back_retreat", "put_back_leave"]
     assert not fake.inputs["objects"].objects[0].attached
+    first, _, again = [r for r in plans if r.holding][:3]       # the retry: another seed, a longer budget
+    assert again.seed == first.seed + 1 and again.time_budget == pytest.approx(3 * first.time_budget)
+
+
+def test_a_transfer_found_on_the_second_try_is_carried():
+    def answer(fake, client, req):
+        if client == "PP_op" and req.holding and req.time_budget <= 5.0:   # only the longer retry finds one
+            return _fail(client, "gp::no_path")
+        return _ok(fake, client, req)
+    fake = Fake(answer)
+    assert fake.run() == (None, "")
+    i = fake.states.index("transfer")
+    assert fake.states[i:i + 4] == ["transfer", "transfer_along", "transfer_again", "carry"]
 
 
 def test_when_nothing_can_put_it_back_the_reply_says_the_object_is_held():

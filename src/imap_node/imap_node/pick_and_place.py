@@ -37,6 +37,7 @@ INTENSITY = 0.5        # fingm squeeze
 HOME_ARM = (0.0, 0.5, -2.0, 0.0, -1.0, 0.0)   # the folded arm (imap_robots Robot.neutral)
 # deadlines (s): planning gets its time budget and a margin (a loaded machine); the rest a few seconds
 GRASP_BUDGET, PATH_BUDGET, REGRASP_BUDGET, PLAN_MARGIN = 60.0, 5.0, 120.0, 30.0
+RETRY = 3   # x PATH_BUDGET: the transfer's second try (transfer_again)
 CHECK, HAND, WORLD, TIMING, HALT = 30.0, 30.0, 10.0, 30.0, 15.0
 
 
@@ -137,6 +138,14 @@ def _transfer(t):
     return _plan(t, goal=_arm_and_base(t.placing), holding=t.object_id)
 
 
+def _transfer_again(t):
+    """The transfer once more, with another seed and RETRY x the budget: a hard query (a narrow way
+    to the lowering's top) that one budget's RRT-Connect trees did not connect."""
+    req = _transfer(t)
+    req.seed, req.time_budget = t.seed + 1, RETRY * PATH_BUDGET
+    return req
+
+
 def _transfer_along(t):
     """The transfer ending with a straight tool motion along its Z (into a shelf) instead of lowering it."""
     return _plan(t, goal=_arm_and_base(t.placing), holding=t.object_id, approach=SLIDE_IN)
@@ -207,8 +216,11 @@ def _motion(p: str, no_transit: str, after: str) -> tuple[Row, ...]:
             deadline=_fixed(WORLD)),
         Row(f"{p}transfer", "PP_op", "/gp/plan_path", f"{p}carry", f"{p}transfer_along", "PP_op", build=_transfer,
             take=_path, deadline=_planned(PATH_BUDGET)),
-        Row(f"{p}transfer_along", "PP_op", "/gp/plan_path (in along the tool's Z)", f"{p}carry", "put_back", "PP_op",
-            build=_transfer_along, take=_path, deadline=_planned(PATH_BUDGET), fails="imap::no_path"),
+        Row(f"{p}transfer_along", "PP_op", "/gp/plan_path (in along the tool's Z)", f"{p}carry", f"{p}transfer_again",
+            "PP_op", build=_transfer_along, take=_path, deadline=_planned(PATH_BUDGET)),
+        Row(f"{p}transfer_again", "PP_op", "/gp/plan_path (again: another seed, RETRY x the budget)", f"{p}carry",
+            "put_back", "PP_op", build=_transfer_again, take=_path, deadline=_planned(RETRY * PATH_BUDGET),
+            fails="imap::no_path"),
         Row(f"{p}carry", "xarm", "/xarm/track_path", f"{p}open", "put_back", "xarm", build=_track,
             deadline=_fixed(TIMING), fails="imap::execution_failed"),
         Row(f"{p}open", "fingm", "/fingm/open", f"{p}detach", "!imap::execution_failed", "open",
