@@ -57,30 +57,53 @@ def fingertip_curves(robot, spread: float) -> tuple[np.ndarray, np.ndarray]:
     return curves + P.BH_LINK_WIDTH / 2 * sweep, thetas
 
 
-STANDOFFS = (0.01, 0.03, 0.05, 0.07, 0.09)  # m from the palm to the object along the approach
+STANDOFFS = (0.01, 0.03, 0.05, 0.07, 0.09)  # m from the hand's front (the knuckles) to the object along the approach
+FRONT = P.BH_TOOL_Z - P.BH_PALM_HEIGHT - P.BH_LINK_WIDTH   # m: the knuckles' front face, behind the hand frame
+APERTURE = 0.05                              # m: the finger bases' half distance across the closing (Y) direction
 
 
 def standoff_frames(frames: np.ndarray, obj) -> np.ndarray:
-    """The grasp frames, and copies moved back along their approach axis so that the palm stands
-    off the object: the hand frame is BH_TOOL_Z - BH_PALM_HEIGHT ahead of the palm, which for an
-    object larger than that would put the palm inside it."""
-    ahead = P.BH_TOOL_Z - P.BH_PALM_HEIGHT
-    local = obj.mesh.vertices - obj.inertia.center
+    """The grasp frames, and copies moved back along their approach axis so that the hand stands
+    off the object: the hand frame is FRONT ahead of the knuckles (a link width out of the palm: a
+    gap measured from the palm face left them up to 12 mm in the object), which for an object
+    larger than that would put them inside it. The extent is measured behind each frame's own
+    origin (Alg. 8 displaces and perturbs the frames along their approach axis too)."""
+    z = frames[:, :3, 2]
+    reach_back = np.einsum("ni,ni->n", frames[:, :3, 3], z) - (obj.mesh.vertices @ z.T).min(0)
     out = [frames]
     for gap in STANDOFFS:
-        z = frames[:, :3, 2]
-        reach_back = -(local @ z.T).min(0)            # object extent behind each frame's origin
-        shift = np.maximum(reach_back + gap - ahead, 0.0)
+        shift = np.maximum(reach_back + gap - FRONT, 0.0)
         moved = frames.copy()
         moved[:, :3, 3] -= shift[:, None] * z
         out.append(moved[shift > 0])
     return np.concatenate(out)
 
 
+def centred_frames(frames: np.ndarray, vertices: np.ndarray, reach: float = 0.08, tol: float = 0.001) -> np.ndarray:
+    """The frames, and copies moved along their closing axis Y onto the middle of the object's
+    extent between the fingers (its vertices from the knuckles' front to `reach` ahead of the frame).
+    F3 and F1/F2 stand at -+APERTURE: the open links leave an object as wide as the soup can (68 mm)
+    5 mm a side, so Alg. 8's displacements and perturbations across Y put it in the open fingers,
+    and the hand closes from open (thesis 3.3.1, Alg. 10). Copies only where they move >= tol and
+    the extent fits between the open links."""
+    org = np.einsum("ni,ni->n", frames[:, :3, 3], frames[:, :3, 2])
+    z = vertices @ frames[:, :3, 2].T - org                                   # (V, N)
+    y = vertices @ frames[:, :3, 1].T - np.einsum("ni,ni->n", frames[:, :3, 3], frames[:, :3, 1])
+    band = (z > -FRONT) & (z < reach)
+    lo, hi = np.where(band, y, np.inf).min(0), np.where(band, y, -np.inf).max(0)
+    mid = (lo + hi) / 2
+    keep = np.isfinite(mid) & (np.abs(mid) >= tol) & (hi - lo < 2 * APERTURE - P.BH_LINK_WIDTH)
+    moved = frames[keep].copy()
+    moved[:, :3, 3] += mid[keep, None] * moved[:, :3, 1]
+    return np.concatenate([frames, moved])
+
+
 @lru_cache(maxsize=None)
 def open_diagonals(robot, spread: float) -> np.ndarray:
     """(M, 2, 3): the two diagonals of each link's square section at the LINK_POINTS, the fingers
-    open (inner angle 0: where their closing starts), in the hand (tool) frame."""
+    open (inner angle 0: where their closing starts), in the hand (tool) frame. The fingertip's
+    section is taken at the end face of the distal box, the centre of the tip's sphere (the
+    collision model's rounded tip): a square section at the tip's end reached 15 mm out of it."""
     q = robot.neutral()
     q[robot.finger_idx] = robot.barrett_joints(spread, np.zeros(3))
     data = robot.data()
@@ -91,6 +114,7 @@ def open_diagonals(robot, spread: float) -> np.ndarray:
         prox, dist = (inv @ robot.frame_pose(q, f"bh_f{f}_{link}", data) for link in ("proximal", "distal"))
         tip = (inv @ robot.frame_pose(q, f"bh_f{f}_tip", data))[:3, 3]
         for a, b in LINK_POINTS:
+            b = min(b, 1.0 - half / P.BH_DISTAL)
             link = dist if b else prox                      # the link the point is on: its Z along it
             centre = prox[:3, 3] + a * (dist[:3, 3] - prox[:3, 3]) + b * (tip - dist[:3, 3])
             axis, across = link[:3, 0], link[:3, 1]         # the joint axis, the sweep direction

@@ -40,6 +40,8 @@ from .reach import HandChecker, arm_frames, base_placements, clear_bases, reach
 from .robust_quality import robust_l1
 
 BARRETT_SPREADS = (0.0, np.pi / 2)
+BARRETT_SPINS = 4   # the closing direction Y across each of the two other axes: two spins (0, pi)
+                    # left it along one only (the soup can lengthwise, in the open fingers, from 4 of 6)
 
 
 @dataclass
@@ -120,8 +122,9 @@ def concatenate(parts) -> gripper3.Contacts:
 def candidate_batches(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, spins: int = 4,
                       rng=None):
     """The candidates in generation order (Alg. 8), in batches: for the gripper one per frame
-    position (the mass centre first), for the Barrett hand one per spread. `rng` perturbs the
-    frames (frames.perturbed; None: the bare grid)."""
+    position (the mass centre first), for the Barrett hand one per spread, its frames also centred
+    across its closing axis (barrett.centred_frames) and standing off (barrett.standoff_frames).
+    `rng` perturbs the frames (frames.perturbed; None: the bare grid)."""
     if robot.end_effector == "gripper3":
         frames = grasp_frames(obj.inertia, obj.extents, displacements=displacements, tilts=tilts, spins=spins,
                               rng=rng)
@@ -129,8 +132,8 @@ def candidate_batches(robot, obj: ObjectModel, displacements: int = 2, tilts: in
         for i in range(0, len(frames), per):
             yield gripper3.contacts(obj.caster, frames[i:i + per])
         return
-    frames = barrett.standoff_frames(grasp_frames(obj.inertia, obj.extents, displacements=1,
-                                                  tilts=0, spins=2, rng=rng), obj)
+    frames = grasp_frames(obj.inertia, obj.extents, displacements=1, tilts=0, spins=BARRETT_SPINS, rng=rng)
+    frames = barrett.standoff_frames(barrett.centred_frames(frames, obj.mesh.vertices), obj)
     for s in BARRETT_SPREADS:
         yield barrett.contacts(obj.caster, frames, robot, s)
 
