@@ -149,7 +149,7 @@ def barrett(parent="flange") -> list[str]:
     out = [_link("bh_palm", [(cyl(P.BH_PALM_RADIUS, h), ((0, 0, h / 2), (0, 0, 0)))], mass=1.2),
            _joint("bh_mount", "fixed", parent, "bh_palm", _origin())]
     fingers = []
-    for i, ((x, y), axis_z) in enumerate(zip(P.BH_SPREAD_BASES, (1, -1)), start=1):
+    for i, ((x, y), axis_z) in enumerate(zip(P.BH_SPREAD_BASES, (-1, 1)), start=1):   # apart (BH8)
         out += [_link(f"bh_f{i}_knuckle", knuckle, mass=0.1),
                 _joint(f"bh_spread_{i}", "revolute", "bh_palm", f"bh_f{i}_knuckle",
                        _origin((x, y, h)), (0, 0, axis_z), P.BH_SPREAD_RANGE, P.BH_SPEED)]
