@@ -79,6 +79,21 @@ def test_self_collision_pairs(robot):
     assert robot.collisions(closed) == []
 
 
+def test_barrett_spread_turns_fingers_1_and_2_apart_to_face_each_other():
+    """The BH8's spread: at 0, F1 and F2 side by side opposite F3; at pi/2, their bases BH_KNUCKLE out
+    on either side, facing each other (their closing directions opposite, across the palm)."""
+    robot = load("barrett")
+    for spread, bases in ((0.0, [(0.025, 0.05), (-0.025, 0.05)]), (np.pi / 2, [(0.075, 0.0), (-0.075, 0.0)])):
+        q = robot.neutral()
+        q[robot.finger_idx] = robot.barrett_joints(spread, [0.5, 0.5, 0.5])
+        inv = np.linalg.inv(robot.frame_pose(q, "tool"))
+        prox = [inv @ robot.frame_pose(q, f"bh_f{f}_proximal") for f in (1, 2)]
+        np.testing.assert_allclose([p[:2, 3] for p in prox], bases, atol=1e-9)
+        tips = [(inv @ robot.frame_pose(q, f"bh_f{f}_tip"))[:3, 3] - p[:3, 3] for f, p in zip((1, 2), prox)]
+        if spread:                                   # closed a little: each tip leans toward the other
+            assert tips[0][0] < 0 < tips[1][0]
+
+
 def test_barrett_outer_joints_follow_the_inner_ones():
     joints = load("barrett").barrett_joints(spread=0.5, inner=[0.3, 0.6, 0.9])
     assert joints[0] == joints[1] == 0.5
