@@ -342,6 +342,9 @@ def test_a_top_grasp_of_the_upright_mug_places_it_upright_not_upside_down(robot,
     assert Independent(robot, kitchen_obstacles, held).collisions(q) == []
     q, _ = placing_configuration(robot, scene, grasp_in_object, upside_down, fingers)
     assert q is None                                      # the hand would be in the table
+    from gp_node.motions import DEPART, ends             # with the retreat PP_op plans after letting go
+    q, tool = placing_configuration(robot, scene, grasp_in_object, upright, fingers, depart=DEPART)
+    assert q is not None and all(p is not None for p in ends(robot, q, robot.neutral(), depart=DEPART)[1])
 
 
 def test_a_transfer_along_the_tool_is_lowered_to_the_approach_start_first(robot):

@@ -161,7 +161,8 @@ def check_compatibility(a):
     target = convert.pose_matrix(r.target)
     picking = np.allclose(target, held.pose, atol=1e-6)    # where it rests: the hand comes in along its Z
     q, tool = placing_configuration(robot, scene, grasp_in_object, target, q_grasp[robot.finger_idx], seed=r.seed,
-                                    start_base=start_base, approach=motions.APPROACH if picking else 0.0)
+                                    start_base=start_base, approach=motions.APPROACH if picking else 0.0,
+                                    depart=0.0 if picking else motions.DEPART)
     a.rep.tool_frame = convert.pose_msg(tool)
     if q is None:
         raise GenomError("gp::incompatible", f"no collision-free robot configuration holds "

@@ -13,6 +13,7 @@ from imap_robots.tool_line import translation_lines
 from .path_planning import PathError, plan_with_ends
 
 APPROACH = 0.08   # m: straight pre-grasp approach along the tool's Z (plan_approach)
+DEPART = 0.08     # m: the retreat back along the tool's Z after letting go (the supervisor's RETREAT)
 LIFT = 0.05       # m: transfer paths lift the object this much first, lower it last
 PRESHAPE = (0.01, np.radians(12))   # fingers opened from the grasp for the approach (m, rad)
 TRIES = 5         # ranked grasps tried for an approach path

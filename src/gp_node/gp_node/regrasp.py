@@ -176,7 +176,7 @@ class Graph:
             self.held[j] = scene, scene.data()
         scene, data = self.held[j]
         q, _ = placing_configuration(r, scene, self.frames[j], place.pose, self.fingers[j], seed=self.seed,
-                                     start_base=self.start_base)
+                                     start_base=self.start_base, depart=motions.DEPART)
         if q is None:
             return None
         pick = q.copy()
