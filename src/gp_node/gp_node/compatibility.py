@@ -39,7 +39,7 @@ def placing_configuration(robot, scene, grasp_in_object: np.ndarray, target: np.
 
     def lines_clear(q, data) -> bool:
         return (not lowering or clear(q, data, np.array([0.0, 0.0, lowering]))) and \
-            (not approach or clear(q, data, -approach * tool[:3, 2])) and \
-            (not depart or line_from(robot, q, -depart * tool[:3, 2]) is not None)
+            (not approach or clear(q, data, -approach * tool[:3, 2]))
     bases = base_placements(target[:3, 3], np.random.default_rng(seed), count, start_base)
-    return reach_with_fingers(robot, scene, tool, fingers, bases, accept=lines_clear), tool
+    reach_lines = [-depart * tool[:3, 2]] if depart else []
+    return reach_with_fingers(robot, scene, tool, fingers, bases, lines=reach_lines, accept=lines_clear), tool

@@ -117,8 +117,9 @@ def _chunk(f, c, n):
             + l1 * (l1 * gl[:, 0, diag, 0, diag][E1] + 2 * l2 * gl[:, 0, :, 1, :, None] + 2 * l3 * gl[:, 0, :, 2, None, :])
             + l2 * (l2 * gl[:, 1, diag, 1, diag][E2] + 2 * l3 * gl[:, 1, None, :, 2, :])
             + l3 * l3 * gl[:, 2, diag, 2, diag][E3], 0.0))
-    norm_a = norm(np.einsum("nik,njk->nij", basis, basis))
-    norm_v = norm(np.einsum("nik,njk->nij", basis[..., :3], basis[..., :3]))   # the force part (hold)
+    gram_v = np.einsum("nik,njk->nij", basis[..., :3], basis[..., :3])        # the force part (hold)
+    norm_v = norm(gram_v)
+    norm_a = norm(gram_v + np.einsum("nik,njk->nij", basis[..., 3:], basis[..., 3:]))
     kappa = _dot(e, n[:, :, None])                  # b - g_i . n_i = -l_i kappa_i at the polygon's centre
     sides = [-l1 * kappa[:, 0][E1], -l2 * kappa[:, 1][E2], -l3 * kappa[:, 2][E3]]
     best = _least_offset(b, norm_a, sides, scale)
@@ -135,8 +136,8 @@ def _chunk(f, c, n):
         omega = -(np.cross((s1[..., None] * r2 - s2[..., None] * r1)[:, :, None], r3[:, None])
                   + s3[:, None, :, None] * r12[:, :, None])
         v = bb[..., None] * n[:, i, None, None] - np.cross(omega, c[:, i, None, None])
-        norm_v = np.sqrt(_dot(v, v))
-        norm = np.sqrt(_dot(v, v) + _dot(omega, omega))
+        vv = _dot(v, v)
+        norm_v, norm = np.sqrt(vv), np.sqrt(vv + _dot(omega, omega))
         sides = [bb * (1 - _dot(n[:, i], n[:, j])[:, None, None]) - _dot(omega, np.cross(dj, n[:, j])[:, None, None])]
         for nb in (np.roll(f[:, kk], 1, 1), np.roll(f[:, kk], -1, 1)):           # the vertex's neighbours
             sides.append(bb * (1 - _dot(nb, n[:, i, None])[:, None]) - _dot(omega, np.cross(dk[:, None], nb)[:, None]))

@@ -16,17 +16,23 @@ from scipy.spatial import ConvexHull, QhullError
 PENALTY = (1.0, 0.5, 0.2)   # quality factor of a contact in region 1 (centre), 2, 3 (border)
 
 
+def _hull(wrenches: np.ndarray) -> ConvexHull | None:
+    """conv(wrenches) (K, 6), or None if the wrenches do not span the 6D wrench space. Q0 (no
+    pre-merging) is 3x faster here and gives the same distances (checked to 1e-14 on force-closure
+    wrench sets); the default options are the fallback."""
+    for options in ("Q0", None):
+        try:
+            return ConvexHull(wrenches, qhull_options=options)
+        except (QhullError, ValueError):
+            pass
+    return None
+
+
 def l1_quality(wrenches: np.ndarray) -> float:
     """Distance from the origin to the boundary of conv(wrenches) (K, 6); 0 if not inside."""
-    try:
-        # Q0 (no pre-merging) is 3x faster here and gives the same distance (checked to 1e-14 on
-        # force-closure wrench sets); the default options are the fallback
-        hull = ConvexHull(wrenches, qhull_options="Q0")
-    except (QhullError, ValueError):
-        try:
-            hull = ConvexHull(wrenches)
-        except (QhullError, ValueError):
-            return 0.0   # the wrenches do not span the 6D wrench space
+    hull = _hull(wrenches)
+    if hull is None:
+        return 0.0
     offsets = -hull.equations[:, -1]   # facet normals are unit: n.x + b <= 0 inside
     return float(max(offsets.min(), 0.0))
 
@@ -34,13 +40,9 @@ def l1_quality(wrenches: np.ndarray) -> float:
 def hold_quality(wrenches: np.ndarray) -> float:
     """The hull conv(wrenches) (K, 6) cut by the pure forces (zero torque): the distance from the
     origin to the cut's boundary (l1_batch's `hold`, by qhull); 0 if the origin is not inside."""
-    try:
-        hull = ConvexHull(wrenches, qhull_options="Q0")
-    except (QhullError, ValueError):
-        try:
-            hull = ConvexHull(wrenches)
-        except (QhullError, ValueError):
-            return 0.0
+    hull = _hull(wrenches)
+    if hull is None:
+        return 0.0
     offsets, forces = -hull.equations[:, -1], np.linalg.norm(hull.equations[:, :3], axis=1)
     if offsets.min() <= 0:
         return 0.0
