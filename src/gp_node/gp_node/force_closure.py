@@ -18,6 +18,7 @@ import itertools
 import numpy as np
 
 from imap_core.friction import cone_edges  # noqa: F401  (used here and by l1_batch)
+from imap_core.vector import cross
 
 EPS = 1e-9
 PAIRS = np.array(list(itertools.combinations(range(6), 2)))
@@ -38,7 +39,7 @@ def li_force_closure(points: np.ndarray, normals: np.ndarray, mu: float) -> np.n
 
 def _li_chunk(points, normals, mu):
     e1, e2 = points[:, 1] - points[:, 0], points[:, 2] - points[:, 0]
-    plane = np.cross(e1, e2)
+    plane = cross(e1, e2)
     size2 = np.einsum("ni,ni->n", plane, plane)
     ok = size2 > EPS**2 * np.einsum("ni,ni->n", e1, e1) * np.einsum("ni,ni->n", e2, e2)  # not collinear
     # (1) each cone meets S_p in a sector: the normal's angle beta to the plane below atan(mu),
@@ -58,7 +59,7 @@ def _li_chunk(points, normals, mu):
     sin_half = np.sqrt(np.maximum(1.0 - cos_half**2, 0.0))
     # 2D frame of S_p: contact coordinates and the in-plane directions of the normals
     e1 = e1[idx] / np.sqrt(np.einsum("ni,ni->n", e1[idx], e1[idx]))[:, None]
-    e2 = np.cross(plane, e1)
+    e2 = cross(plane, e1)
     cx, cy = np.einsum("nij,nj->ni", rel, e1), np.einsum("nij,nj->ni", rel, e2)
     tx, ty = np.einsum("nij,nj->ni", normals, e1), np.einsum("nij,nj->ni", normals, e2)
     tn = np.sqrt(tx * tx + ty * ty)
@@ -90,7 +91,7 @@ def primitive_wrenches(points, normals, center, radius, mu: float, m: int = 8) -
     radius = np.asarray(radius, float)
     radius = radius.reshape(-1, 1, 1, 1) if radius.ndim else radius
     arm = (np.asarray(points, float) - center)[..., None, :] / radius   # (N, 3, 1, 3)
-    tau = np.cross(np.broadcast_to(arm, f.shape), f)
+    tau = cross(np.broadcast_to(arm, f.shape), f)
     return np.concatenate([f, tau], -1).reshape(len(f), -1, 6)
 
 

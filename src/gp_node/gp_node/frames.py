@@ -7,7 +7,6 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from imap_core.inertia import Inertia, six_axes
 
@@ -20,6 +19,15 @@ def _rot(axis: int, angle: float) -> np.ndarray:
     return r
 
 
+def _turns(angles: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) Rx(a) Ry(b) Rz(c) for angles (N, 3): scipy's from_euler("XYZ"), without its
+    per-call cost (~10 ms for a plan's frames)."""
+    (ca, cb, cc), (sa, sb, sc) = np.cos(angles).T, np.sin(angles).T
+    return np.stack([np.stack([cb * cc, -cb * sc, sb], -1),
+                     np.stack([ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb], -1),
+                     np.stack([sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb], -1)], 1)
+
+
 def perturbed(frames: np.ndarray, rng, step, spin: float, tilt: float) -> np.ndarray:
     """The frames turned about their Z by up to +-spin, about their X and Y by up to +-tilt and
     moved by up to +-step (3,) along the object's principal axes `step` columns (uniform draws of
@@ -29,7 +37,7 @@ def perturbed(frames: np.ndarray, rng, step, spin: float, tilt: float) -> np.nda
         return frames
     n = len(frames)
     a = rng.uniform(-1, 1, (n, 3)) * np.array([tilt, tilt, spin])
-    turn = Rotation.from_euler("XYZ", a).as_matrix()                 # Rx Ry Rz
+    turn = _turns(a)                                                 # Rx Ry Rz
     out = frames.copy()
     out[:, :3, :3] = frames[:, :3, :3] @ turn
     out[:, :3, 3] += rng.uniform(-1, 1, (n, 3)) @ np.asarray(step).T

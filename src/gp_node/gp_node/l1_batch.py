@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from imap_core.vector import cross
+
 from .force_closure import cone_edges
 
 TOL = 1e-10     # relative tolerance of the one-side tests
@@ -59,12 +61,12 @@ def _twist(g, c):
     """(n, K, 6) motions (v, omega) whose velocities at the contacts c (n, 3, 3) are g (n, K, 3, 3)
     (rigid: only the parts that determine the motion are read)."""
     u, w = c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]
-    nn = np.cross(u, w)
-    nu = np.cross(nn, u) / _dot(u, u)[:, None]
+    nn = cross(u, w)
+    nu = cross(nn, u) / _dot(u, u)[:, None]
     d2, d3 = g[:, :, 1] - g[:, :, 0], g[:, :, 2] - g[:, :, 0]   # omega x u, omega x w
     omega = (_dot(d3, nn[:, None])[..., None] * u[:, None] - _dot(d2, nn[:, None])[..., None] * w[:, None]
              + _dot(d2, nu[:, None])[..., None] * nn[:, None]) / _dot(nn, nn)[:, None, None]
-    return np.concatenate([g[:, :, 0] - np.cross(omega, c[:, None, 0]), omega], -1)
+    return np.concatenate([g[:, :, 0] - cross(omega, c[:, None, 0]), omega], -1)
 
 
 def _least_offset(b, norm_a, sides, scale, norm_tol=None):
@@ -81,9 +83,9 @@ def _least_offset(b, norm_a, sides, scale, norm_tol=None):
 
 def _chunk(f, c, n):
     k, m = len(f), f.shape[2]
-    scale = np.sqrt((f * f).sum(-1) + (np.cross(c[:, :, None], f) ** 2).sum(-1)).max((1, 2))  # max |w|
+    scale = np.sqrt((f * f).sum(-1) + (cross(c[:, :, None], f) ** 2).sum(-1)).max((1, 2))  # max |w|
     u, w = c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]
-    plane = np.cross(u, w)
+    plane = cross(u, w)
     collinear = _dot(plane, plane) <= 1e-18 * _dot(u, u) * _dot(w, w)
     # two whole polygons: a cone on one side of the plane of the contacts
     side = np.einsum("nkmj,nj->nkm", f, plane)
@@ -92,7 +94,7 @@ def _chunk(f, c, n):
 
     # an edge of each polygon: g_i = b n_i + l_i e_i, rigid constraints on (c_1 - c_2), (c_2 - c_3), (c_3 - c_1)
     d = np.roll(f, -1, 2) - f                                    # edges (n, 3, m, 3)
-    e = np.cross(d, f)
+    e = cross(d, f)
     c12, c23, c31 = c[:, 0] - c[:, 1], c[:, 1] - c[:, 2], c[:, 2] - c[:, 0]
     A, F = _dot(e[:, 0], c12[:, None])[E1], _dot(e[:, 0], c31[:, None])[E1]
     B, C = _dot(e[:, 1], c12[:, None])[E2], _dot(e[:, 1], c23[:, None])[E2]
@@ -128,19 +130,19 @@ def _chunk(f, c, n):
     # polygon i whole (g_i = b n_i, v = b n_i - omega x c_i), an edge of j, a vertex of k
     for i, j, kk in PERMUTATIONS:
         dj, dk = c[:, j] - c[:, i], c[:, kk] - c[:, i]
-        r1, r2 = np.cross(dj[:, None], d[:, j]), np.cross(dj[:, None], f[:, j])   # rows of the edge
+        r1, r2 = cross(dj[:, None], d[:, j]), cross(dj[:, None], f[:, j])   # rows of the edge
         s1, s2 = _dot(d[:, j], n[:, i, None]), _dot(f[:, j], n[:, i, None]) - 1
-        r3, s3 = np.cross(dk[:, None], f[:, kk]), _dot(f[:, kk], n[:, i, None]) - 1  # row of the vertex
-        r12 = np.cross(r1, r2)
+        r3, s3 = cross(dk[:, None], f[:, kk]), _dot(f[:, kk], n[:, i, None]) - 1  # row of the vertex
+        r12 = cross(r1, r2)
         bb = np.einsum("nej,nvj->nev", r12, r3)                                   # (n, edge, vertex)
-        omega = -(np.cross((s1[..., None] * r2 - s2[..., None] * r1)[:, :, None], r3[:, None])
+        omega = -(cross((s1[..., None] * r2 - s2[..., None] * r1)[:, :, None], r3[:, None])
                   + s3[:, None, :, None] * r12[:, :, None])
-        v = bb[..., None] * n[:, i, None, None] - np.cross(omega, c[:, i, None, None])
+        v = bb[..., None] * n[:, i, None, None] - cross(omega, c[:, i, None, None])
         vv = _dot(v, v)
         norm_v, norm = np.sqrt(vv), np.sqrt(vv + _dot(omega, omega))
-        sides = [bb * (1 - _dot(n[:, i], n[:, j])[:, None, None]) - _dot(omega, np.cross(dj, n[:, j])[:, None, None])]
+        sides = [bb * (1 - _dot(n[:, i], n[:, j])[:, None, None]) - _dot(omega, cross(dj, n[:, j])[:, None, None])]
         for nb in (np.roll(f[:, kk], 1, 1), np.roll(f[:, kk], -1, 1)):           # the vertex's neighbours
-            sides.append(bb * (1 - _dot(nb, n[:, i, None])[:, None]) - _dot(omega, np.cross(dk[:, None], nb)[:, None]))
+            sides.append(bb * (1 - _dot(nb, n[:, i, None])[:, None]) - _dot(omega, cross(dk[:, None], nb)[:, None]))
         best = np.minimum(best, _least_offset(bb, norm, sides, scale))
         hold = np.minimum(hold, _least_offset(bb, norm_v, sides, scale, norm))
     q, h = np.maximum(best, 0.0), np.maximum(hold, 0.0)

@@ -230,7 +230,8 @@ def plan(robot, obj: ObjectModel, object_pose: np.ndarray, obstacles=(), *, free
                 bases = clear_bases(robot, scene, bases, data)
                 to_arm = arm_frames(robot, bases)
         ta = time.perf_counter()
-        keep = np.flatnonzero(palm_clear(robot, hand, obj, pose, c.frames, concave))
+        keep = np.flatnonzero(palm_clear(robot, hand, obj, pose, c.frames, concave)
+                              & ~surface_crossed(obj, hand, c.frames, c.fingers))
         states = hand.obstacle_states(pose @ c.frames[keep], c.fingers[keep])
         lines = np.full(len(keep), FREE) if not check_lines else \
             approach_line.line_states(hand, pose @ c.frames[keep], c.fingers[keep], samples)   # the way in (executed)
@@ -281,6 +282,20 @@ def palm_clear(robot, hand, obj, pose, frames, meshes) -> np.ndarray:
     for mesh, p in meshes:
         inside |= mesh.contains((np.linalg.inv(p) @ centres.T).T[:, :3])
     return ~inside
+
+
+def surface_crossed(obj, hand, frames, fingers) -> np.ndarray:
+    """(N,) the hand at `frames` (object frame) certainly collides with the object: a space diagonal
+    of one of its boxes (the palm, the finger plates; reach.HandChecker.box_diagonals) crosses the
+    object's surface (one embree batch for all candidates; a diagonal lies inside its box). On the
+    YCB mug this is ~80% of the hands in collision, which coal is then not asked about."""
+    ends = hand.box_diagonals(frames, fingers)
+    if ends is None:
+        return np.zeros(len(frames), bool)
+    seg = ends[:, :, 1] - ends[:, :, 0]
+    length = np.linalg.norm(seg, axis=-1)
+    hit, _, _, dist = obj.caster.first(ends[:, :, 0].reshape(-1, 3), (seg / length[..., None]).reshape(-1, 3))
+    return (hit & (dist < length.ravel())).reshape(length.shape).any(1)
 
 
 def _grasps(obj, pose, found, mu, m, rng) -> tuple[list[Grasp], float]:

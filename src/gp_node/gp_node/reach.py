@@ -9,6 +9,7 @@
 """
 from __future__ import annotations
 
+import coal
 import numpy as np
 
 from imap_robots import collision
@@ -16,6 +17,7 @@ from imap_robots import params as P
 from imap_robots.tool_line import translation_lines
 
 OPEN_MARGIN = {"gripper3": 0.003, "barrett": np.radians(3)}  # fingers opened for the hand-object check
+DIAGONALS = np.array([[[sx, sy, 1.0], [-sx, -sy, -1.0]] for sx in (-1, 1) for sy in (-1, 1)])  # of a unit cube
 REACH_ZONE = (0.35, 0.95)    # m, horizontal distance arm base - mass centre (PA10 workspace)
 
 
@@ -77,6 +79,20 @@ class HandChecker:
         out = np.broadcast_to(zero, fingers.shape[:-1] + zero.shape).copy()
         out[..., :3, 3] += np.einsum("gij,...j->...gi", slope, fingers)
         return out
+
+    def box_diagonals(self, frames: np.ndarray, fingers: np.ndarray) -> np.ndarray | None:
+        """(N, 4 B, 2, 3) the ends of the space diagonals of the hand's B boxes (palm, finger
+        plates) at `frames` (N, 4, 4), the fingers opened as `free` opens them for the object; None
+        if the hand's geometry is not affine in its finger joints."""
+        boxes = [g for g, shape in enumerate(self.shapes) if isinstance(shape, coal.Box)]
+        if self.linear is None or not boxes or not len(frames):
+            return None
+        joints = finger_joints(self.robot, np.asarray(fingers, float), OPEN_MARGIN[self.robot.end_effector])
+        poses = np.einsum("nij,ngjk->ngik", frames, self.placements(joints)[:, boxes])
+        half = np.array([self.shapes[g].halfSide for g in boxes])                 # (B, 3)
+        ends = DIAGONALS[None] * half[:, None, None]                               # (B, 4, 2, 3)
+        pts = np.einsum("nbij,bkej->nbkei", poses[..., :3, :3], ends) + poses[:, :, None, None, :3, 3]
+        return pts.reshape(len(frames), -1, 2, 3)
 
     def obstacle_states(self, frames_world: np.ndarray, fingers: np.ndarray) -> np.ndarray:
         """(N,) hand_obstacles.COLLIDES / UNKNOWN / FREE against the obstacles (not the object)."""

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from imap_core.vector import cross
+
 from .l1_batch import l1_qualities
 
 SAMPLES = 4
@@ -28,9 +30,9 @@ REACH = 0.005             # m: the perturbed point is cast from this far outside
 def _tangents(n):
     """Two unit vectors across each unit normal (..., 3)."""
     helper = np.where(np.abs(n[..., :1]) < 0.9, np.array([1.0, 0, 0]), np.array([0, 1.0, 0]))
-    t1 = np.cross(n, helper)
+    t1 = cross(n, helper)
     t1 /= np.linalg.norm(t1, axis=-1, keepdims=True)
-    return t1, np.cross(n, t1)
+    return t1, cross(n, t1)
 
 
 def robust_l1(caster, points, normals, center, radius, mu: float, rng, m: int = EDGES,
