@@ -15,6 +15,7 @@ import rclpy
 import yaml
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
+from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from genom.msgconv import import_type
@@ -51,6 +52,8 @@ def channels(path: str, wanted) -> dict:
     if missing:
         raise ValueError(f"{path}: no topic {', '.join(sorted(missing))}")
     return out
+
+ACKED = 10.0   # s the player waits, after the last message, for reliable subscribers to have them all
 
 
 def run(args) -> int:
@@ -92,6 +95,9 @@ def run(args) -> int:
                     time.sleep(wait)
                 pub.publish(message.data)
                 count += 1
+        late = [p.topic_name for p in publishers.values() if not p.wait_for_all_acked(Duration(seconds=ACKED))]
+        if late:      # a reliable subscriber that has not had every message yet (it may be gone)
+            print(f"imap bag play: not acknowledged within {ACKED:g} s on {', '.join(sorted(late))}", file=sys.stderr)
         print(f"imap bag play: {count} messages played", flush=True)
         while args.hold and not stop["now"]:
             time.sleep(0.05)
