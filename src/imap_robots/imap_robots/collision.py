@@ -16,9 +16,15 @@ _solids_lock = threading.Lock()
 
 
 def mesh_bvh(vertices, faces) -> coal.BVHModelOBBRSS:
-    """A triangle mesh (object frame) as a coal BVH model."""
+    """A triangle mesh (object frame) as a coal BVH model, its zero-area triangles left out: they
+    hold no surface, and coal 3.0.3 finds a sphere anywhere near one (two corners equal) in collision
+    with it at the sphere's full radius (the YCB soup can's face 9396, 18 mm from a fingertip, made
+    PP_op refuse the hand-over's retreat: gp::start_in_collision)."""
     v = np.ascontiguousarray(vertices, dtype=float)
     f = np.ascontiguousarray(faces, dtype=np.int64)
+    a, b, c = (v[f[:, k]] for k in range(3))
+    solid = np.linalg.norm(np.cross(b - a, c - a), axis=1) > 0.0
+    f = np.ascontiguousarray(f[solid]) if solid.any() else f
     model = coal.BVHModelOBBRSS()
     model.beginModel(len(f), len(v))
     model.addVertices(v)
