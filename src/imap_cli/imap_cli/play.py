@@ -53,6 +53,7 @@ def channels(path: str, wanted) -> dict:
         raise ValueError(f"{path}: no topic {', '.join(sorted(missing))}")
     return out
 
+
 ACKED = 10.0   # s the player waits, after the last message, for reliable subscribers to have them all
 
 

@@ -6,8 +6,8 @@ import numpy as np
 
 def cross(a, b) -> np.ndarray:
     """np.cross(a, b) over the last axis (of size 3), broadcast; without np.cross' per-call work
-    (axis moves and checks: ~0.2 ms a call, 7x the arithmetic on the planner's small arrays, and
-    the batched L1 quality makes ~30 calls a plan)."""
+    (axis moves and checks: ~0.2 ms a call, 7x the arithmetic on the planner's small arrays; a
+    plan of the YCB mug makes ~140 calls, most in the batched L1 quality)."""
     a, b = np.asarray(a), np.asarray(b)
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]

@@ -23,8 +23,8 @@ def mesh_bvh(vertices, faces) -> coal.BVHModelOBBRSS:
     v = np.ascontiguousarray(vertices, dtype=float)
     f = np.ascontiguousarray(faces, dtype=np.int64)
     a, b, c = (v[f[:, k]] for k in range(3))
-    solid = np.linalg.norm(np.cross(b - a, c - a), axis=1) > 0.0
-    f = np.ascontiguousarray(f[solid]) if solid.any() else f
+    has_area = np.linalg.norm(np.cross(b - a, c - a), axis=1) > 0.0
+    f = np.ascontiguousarray(f[has_area]) if has_area.any() else f
     model = coal.BVHModelOBBRSS()
     model.beginModel(len(f), len(v))
     model.addVertices(v)
