@@ -110,17 +110,23 @@ def test_planes_that_miss_and_open_meshes_are_refused():
 
 
 def test_the_non_convex_planner_grasps_a_bottle_by_its_neck():
-    from gp_node.nonconvex import plan_by_parts
-    from gp_node.planner import ObjectModel
+    """Fig. 4.11: the body is too wide for the gripper. Alg. 7 on the whole object finds a few grasps,
+    all on the neck, from its frames farthest up the axis (none before the gripper's contacts became
+    the hand model's own); Alg. 15's frames on the components find many more there."""
+    from gp_node.nonconvex import components, plan_by_parts
+    from gp_node.planner import ObjectModel, plan
     from imap_robots import load
 
     robot, obj = load("gripper3"), ObjectModel.build(bottle())
-    whole, counts, tried = plan_by_parts(robot, obj, np.eye(4), free_hand=True)
-    assert not whole and tried == 0 and counts.force_closure < 50                # Alg. 7 alone: none
-    grasps, counts, tried = plan_by_parts(robot, obj, np.eye(4), free_hand=True, method="inertial_axes")
-    assert grasps and tried >= 1 and counts.reachable == len(grasps)
-    assert all(g.contacts[:, 2].min() > 0.22 for g in grasps)                     # all on the neck
-    assert np.all(np.diff([g.quality for g in grasps]) <= 0)                      # ranked
+    whole, counts, tried = plan_by_parts(robot, obj, np.eye(4), free_hand=True, method="inertial_axes")
+    assert 0 < len(whole) < 5 and tried == 0 and counts.force_closure < 50        # Alg. 7 alone: a few
+    assert all(g.contacts[:, 2].min() > 0.22 for g in whole)                      # on the neck
+    by_parts = []
+    for part in components(obj.mesh, "inertial_axes"):
+        by_parts += plan(robot, obj, np.eye(4), free_hand=True, part=obj.part(part))[0]
+    assert len(by_parts) > 2 * len(whole)
+    assert all(g.contacts[:, 2].min() > 0.22 for g in by_parts)                   # all on the neck
+    assert np.all(np.diff([g.quality_robust for g in whole]) <= 0)                # ranked
 
 
 def test_double_grasps_hold_a_bar_by_its_two_halves_with_the_hands_apart():

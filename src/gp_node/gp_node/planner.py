@@ -288,7 +288,7 @@ def surface_crossed(obj, hand, frames, fingers) -> np.ndarray:
     """(N,) the hand at `frames` (object frame) certainly collides with the object: a space diagonal
     of one of its boxes (the palm, the finger plates; reach.HandChecker.box_diagonals) crosses the
     object's surface (one embree batch for all candidates; a diagonal lies inside its box). On the
-    YCB mug this is ~45% of the force-closure hands in collision, which coal is then not asked about."""
+    YCB mug this is ~80% of the hands in collision, which coal is then not asked about."""
     ends = hand.box_diagonals(frames, fingers)
     if ends is None:
         return np.zeros(len(frames), bool)

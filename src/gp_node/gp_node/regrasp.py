@@ -98,13 +98,15 @@ def support_under(model, pose, tops: dict, tol: float = 0.01) -> str:
     return ""
 
 
-def spread(grasps: list[Grasp], n: int) -> list[Grasp]:
-    """n grasps of a ranked set, taken in turn from each approach direction and closing axis (the
-    planner's frames come axis by axis: a regrasp needs grasps from every side), best first."""
-    keys = [tuple(np.round(g.frame[:3, 2], 1)) + tuple(np.round(np.abs(g.frame[:3, 0]), 1)) for g in grasps]
+def spread(grasps: list[Grasp], n: int, axes: np.ndarray) -> list[Grasp]:
+    """n grasps of a ranked set, taken in turn from each side: the approach's nearest principal
+    axis direction (of `axes`, 3 x 3 columns) and the closing axis' nearest principal axis, best
+    first (a regrasp needs grasps from every side; tilts and spins of one side are one side)."""
     groups = {}
-    for g, k in zip(grasps, keys):
-        groups.setdefault(k, []).append(g)
+    for g in grasps:
+        z, x = axes.T @ g.frame[:3, 2], np.abs(axes.T @ g.frame[:3, 0])
+        k = int(np.argmax(np.abs(z)))
+        groups.setdefault((k, bool(z[k] > 0), int(np.argmax(x))), []).append(g)
     turns = itertools.zip_longest(*groups.values())
     return [g for turn in turns for g in turn if g is not None][:n]
 
@@ -118,7 +120,7 @@ class Graph:
         self.robot, self.model, self.seed = robot, model, seed
         found, _ = plan_grasps(robot, model, np.eye(4), free_hand=True, way_in=approach_line.SAMPLES,
                                collect=10 * set_size, seed=seed)
-        self.grasps = spread(found, set_size)
+        self.grasps = spread(found, set_size, model.inertia.axes)
         self.stable = sp.stable_placements(model.mesh, model.inertia.center)   # SP_op's resting faces
         self.frames = np.array([g.frame for g in self.grasps]).reshape(-1, 4, 4)
         self.fingers = [finger_joints(robot, g.fingers) for g in self.grasps]
