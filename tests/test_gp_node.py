@@ -114,15 +114,28 @@ def bottle_mesh():
     return b, flat(b)
 
 
+def tall_bottle():
+    """Fig. 4.11's bottle with a 30 cm body and a 10 cm neck: the whole object's frames (Alg. 8, about
+    its mass centre, low in the body) do not reach the neck."""
+    from gp_node.shapes import T, _union
+
+    return _union([trimesh.creation.cylinder(0.06, 0.30, sections=40, transform=T((0, 0, 0.15))),
+                   trimesh.creation.cylinder(0.015, 0.10, sections=24, transform=T((0, 0, 0.345)))])
+
+
 def test_the_non_convex_planner_grasps_the_bottle_that_alg_7_cannot(gp_graph, client):
-    _, mesh = bottle_mesh()
+    mesh = flat(tall_bottle())
     whole = client.call(PlanGrasp, "/gp/plan_grasp", **mesh, free_hand=True, timeout=60)
     assert not whole.success and whole.exception == "gp::no_grasp" and whole.counts.components == 0
     parts = client.call(PlanGraspSet, "/gp/plan_grasp_set", **mesh, free_hand=True,
                         decomposition="inertial_axes", timeout=60)
     assert parts.success, parts.detail
     assert parts.counts.components >= 1 and "components (inertial_axes" in parts.detail
-    assert all(min(c.z for c in g.contacts) > 0.22 for g in parts.grasps)       # on the neck
+    assert all(min(c.z for c in g.contacts) > 0.29 for g in parts.grasps)       # on the neck
+    _, short = bottle_mesh()            # Fig. 4.11's own: the whole object's farthest frames reach its neck
+    neck = client.call(PlanGrasp, "/gp/plan_grasp", **short, free_hand=True, decomposition="inertial_axes",
+                       timeout=60)
+    assert neck.success and neck.counts.components == 0 and min(c.z for c in neck.grasp.contacts) > 0.22
     bad = client.call(PlanGrasp, "/gp/plan_grasp", **mesh, free_hand=True, decomposition="voronoi", timeout=60)
     assert not bad.success and bad.exception == "genom::bad_input" and "inertial_axes" in bad.detail
 

@@ -90,16 +90,17 @@ def test_an_object_no_two_hands_can_hold_falls_back_to_pick_and_place_near_the_r
     with Graph(os.path.join(ROOT, "graphs", "handover.yaml"), "--timeout", str(UP_WAIT), "-p", "qarm.time_scale:=4.0",
                "-p", "qarm2.time_scale:=4.0", timeout=UP_WAIT):
         pose = Pose()
-        # a 5 cm cube: one gripper holds it, two cannot (their fingers cover 12 cm side by side)
-        pose.position.x, pose.position.y, pose.position.z, pose.orientation.w = 1.15, 0.2, 0.745, 1.0
-        loaded = client.call(LoadObject, "/objmod/load_object", id="dice", source="box:0.05,0.05,0.05", pose=pose)
+        # a 1.5 x 1.5 x 7 cm stick standing: one gripper holds it, two cannot (IGP_op: no pair of its halves
+        # with the hands apart; a 5 cm cube they can, from two sides, since the gripper's contacts are its model's)
+        pose.position.x, pose.position.y, pose.position.z, pose.orientation.w = 1.15, 0.2, 0.755, 1.0
+        loaded = client.call(LoadObject, "/objmod/load_object", id="stick", source="box:0.015,0.015,0.07", pose=pose)
         assert loaded.success, loaded.detail
-        reply = client.call(HandOver, "/imap/hand_over", timeout=300, object_id="dice", giver="qarm",
+        reply = client.call(HandOver, "/imap/hand_over", timeout=300, object_id="stick", giver="qarm",
                             receiver="qarm2", seed=1)
         assert reply.success and reply.fallback, (reply.exception, reply.detail, "\n".join(
             f"{c.state} {c.flag} {c.seconds:.2f} {c.exception} {c.detail}" for c in reply.calls))
-        # no two-hand hold: IGP_op finds no pair with the hands apart, or (the cube: two hands fit on it
-        # free-hand) neither grasp of its pairs (REPLANS + 1 of them) can pick it where it rests, under the other hand
+        # no two-hand hold: IGP_op finds no pair with the hands apart (or, for an object two hands fit on
+        # free-hand, neither grasp of its pairs, REPLANS + 1 of them, can pick it where it rests)
         states = [c.state for c in reply.calls]
         i = states.index("fallback")
         assert states[0] == "double_grasp" and states[i + 1] == "placements", states
@@ -110,7 +111,7 @@ def test_an_object_no_two_hands_can_hold_falls_back_to_pick_and_place_near_the_r
         assert "kitchen_table" in reply.calls[i].detail          # the support nearest robot 2
         p = reply.final_pose.position
         assert 1.55 < p.y < 2.45 and abs(p.x) < 0.45 and not reply.held_by
-        bad = client.call(HandOver, "/imap/hand_over", timeout=30, object_id="dice", giver="qarm", receiver="qarm")
+        bad = client.call(HandOver, "/imap/hand_over", timeout=30, object_id="stick", giver="qarm", receiver="qarm")
         assert not bad.success and bad.exception == "genom::bad_input"
 
 
