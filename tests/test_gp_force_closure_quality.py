@@ -6,7 +6,8 @@ from scipy.spatial.transform import Rotation
 
 from gp_node.force_closure import hull_force_closure, li_force_closure, primitive_wrenches
 from gp_node.l1_batch import l1_qualities
-from gp_node.quality import PENALTY, facet_penalty, l1_quality
+from gp_node.linf_batch import linf_qualities
+from gp_node.quality import PENALTY, facet_penalty, l1_quality, linf_quality
 
 MU = 0.5
 
@@ -93,6 +94,36 @@ def test_batched_hold_quality_agrees_with_qhull_and_is_lower_off_the_mass_centre
     (l1c, l1o), (hc, ho) = l1_qualities(np.array([centred[0], off[0]]), np.array([centred[1], off[1]]),
                                         np.zeros(3), 0.15, MU, hold=True)
     assert ho < 0.8 * hc and l1o > 0.8 * l1c, (hc, ho, l1c, l1o)
+
+
+@pytest.mark.parametrize("mu, m", [(0.5, 4), (1.0, 4), (0.8, 3)])
+def test_batched_linf_agrees_with_qhull_on_random_grasps(mu, m):
+    """The exact L-infinity (the support function at the Minkowski sum's candidate facet normals)
+    against scipy's hull of the (m + 1)^3 sums."""
+    rng = np.random.default_rng(3)
+    n = 100
+    pts = rng.normal(size=(n, 3, 3))
+    nrm = -pts + 0.3 * rng.normal(size=(n, 3, 3))
+    nrm /= np.linalg.norm(nrm, axis=2, keepdims=True)
+    center, radius = rng.normal(size=3) * 0.3, 1.7
+    ref = np.array([linf_quality(w) for w in primitive_wrenches(pts, nrm, center, radius, mu, m)])
+    q = linf_qualities(pts, nrm, center, radius, mu, m)
+    assert (ref > 0).sum() >= 12 and (ref == 0).sum() >= 12
+    np.testing.assert_allclose(q, ref, rtol=0, atol=1e-9)
+
+
+def test_batched_linf_on_symmetric_box_grasps_and_collinear_contacts():
+    """Parallel normals and coplanar contacts (degenerate sums) agree with qhull; collinear
+    contacts, which resist no torque about their line, give 0; L-infinity >= L1 (a unit sum of
+    normal forces is within each force's unit bound)."""
+    pts, nrm = zip(*[box_contacts(x) for x in np.linspace(-0.12, 0.12, 13)])
+    pts, nrm = np.array(pts), np.array(nrm)
+    ref = np.array([linf_quality(w) for w in primitive_wrenches(pts, nrm, np.zeros(3), 0.15, MU, 4)])
+    q = linf_qualities(pts, nrm, np.zeros(3), 0.15, MU, 4)
+    np.testing.assert_allclose(q, ref, rtol=0, atol=1e-9)
+    assert (ref > 0).all() and (q >= l1_qualities(pts, nrm, np.zeros(3), 0.15, MU, 4) - 1e-12).all()
+    line = np.array([[[0, 0, 0.03], [0, 0, -0.03], [0, 0, 0.0]]])
+    assert linf_qualities(line, np.array([[[0, 0, -1.0], [0, 0, 1], [1, 0, 0]]]), np.zeros(3), 0.1, MU)[0] == 0
 
 
 def test_batched_l1_on_symmetric_box_grasps():

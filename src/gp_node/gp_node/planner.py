@@ -28,13 +28,14 @@ from imap_robots import collision
 from imap_robots.scene import Scene
 
 from . import approach_line, barrett, gripper3
-from .force_closure import li_force_closure, primitive_wrenches
+from .force_closure import li_force_closure
 from .frames import grasp_frames, support_frame_batches
 from .hand_obstacles import COLLIDES, FREE, UNKNOWN
 from .l1_batch import l1_qualities
 from .motions import APPROACH, LIFT
 from .obstacles import placed
-from .quality import facet_penalty, linf_quality
+from .linf_batch import linf_qualities
+from .quality import facet_penalty
 from .raycast import Caster
 from .reach import HandChecker, arm_frames, base_placements, clear_bases, reach
 from .robust_quality import robust_l1
@@ -322,10 +323,10 @@ def _grasps(obj, pose, found, mu, m, rng) -> tuple[list[Grasp], float]:
 
 
 def with_linf(obj: ObjectModel, pose, grasp: Grasp, mu: float, m: int = 4) -> Grasp:
-    """Set the L-infinity measure (Ferrari-Canny Q_inf, thesis 1.9: the hull of the Minkowski sum,
-    (m+1)^3 points in 6D), for the reply's grasps only, with m = 4 edges per friction cone: the 729
-    points of the ranking's 8-edge cones give a hull of ~70,000 facets, ~1 s, 10x the plan itself."""
+    """Set the L-infinity measure (Ferrari-Canny Q_inf, thesis 1.9: the Minkowski sum of the
+    contacts' wrench sets; linf_batch, exact without a hull), for the reply's grasps only, with
+    m = 4 edges per friction cone, the value replies have always carried (m = 8 costs 3-4x)."""
     centre = pose[:3, :3] @ obj.inertia.center + pose[:3, 3]
-    w = primitive_wrenches(grasp.contacts[None], grasp.normals[None], centre, obj.inertia.radius, mu, m)[0]
-    grasp.quality_linf = linf_quality(w)
+    grasp.quality_linf = float(linf_qualities(grasp.contacts[None], grasp.normals[None], centre,
+                                              obj.inertia.radius, mu, m)[0])
     return grasp
