@@ -148,7 +148,8 @@ def model_xml(parts, grasp, hand, density=DENSITY) -> str:
             f'<body name="target" mocap="true" pos="{_floats(org)}" quat="{_floats(quat)}"/>'
             f'<body name="hand" pos="{_floats(org)}" quat="{_floats(quat)}" gravcomp="1"><freejoint/>'
             f'<inertial pos="0 0 0" mass="2" diaginertia="0.01 0.01 0.01"/>{fingers}</body>'
-            f'</worldbody><equality><weld body1="hand" body2="target" solref="0.005 1"/></equality>'
+            f'</worldbody><equality><weld body1="hand" body2="target" solref="0.005 1"/>'
+            f'<weld name="rest" body1="object" solref="0.005 1"/></equality>'
             f'<actuator>{acts}</actuator></mujoco>')
 
 
@@ -190,9 +191,10 @@ def simulate(parts, grasp, hand, density=DENSITY) -> tuple[str, float]:
     obj = m.body("object").id
     start_pos, start_quat = d.mocap_pos[0].copy(), d.mocap_quat[0].copy()
     rel0 = None
-    for _ in range(300):                 # squeeze, no gravity
+    for _ in range(300):                 # squeeze, the object at rest (on its support)
         mujoco.mj_step(m, d)
     hold_drives(m, d)
+    d.eq_active[m.equality("rest").id] = 0   # lifted off: the locked fingers alone hold it
     m.opt.gravity[:] = (0, 0, -9.81)
     for _ in range(200):
         mujoco.mj_step(m, d)

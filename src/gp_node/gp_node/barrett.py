@@ -18,7 +18,7 @@ import numpy as np
 
 from imap_robots import params as P
 
-from .gripper3 import Contacts
+from .gripper3 import GAP, Contacts
 
 SAMPLES = 15  # curve samples over the inner joint range (10 degrees apart)
 LINK_POINTS = ((0.25, 0.0), (0.5, 0.0), (0.75, 0.0), (1.0, 0.0), (1.0, 0.33), (1.0, 0.67), (1.0, 1.0))
@@ -91,11 +91,23 @@ def centred_frames(frames: np.ndarray, vertices: np.ndarray, reach: float = 0.08
     y = vertices @ frames[:, :3, 1].T - np.einsum("ni,ni->n", frames[:, :3, 3], frames[:, :3, 1])
     band = (z > -FRONT) & (z < reach)
     lo, hi = np.where(band, y, np.inf).min(0), np.where(band, y, -np.inf).max(0)
-    mid = (lo + hi) / 2
+    with np.errstate(invalid="ignore"):      # no vertex in the band: inf - inf
+        mid = (lo + hi) / 2
     keep = np.isfinite(mid) & (np.abs(mid) >= tol) & (hi - lo < 2 * APERTURE - P.BH_LINK_WIDTH)
     moved = frames[keep].copy()
     moved[:, :3, 3] += mid[keep, None] * moved[:, :3, 1]
     return np.concatenate([frames, moved])
+
+
+def mass_centred(frames: np.ndarray, center) -> np.ndarray:
+    """The frames moved along their X onto the mass centre: F1 and F2 stand at +-X
+    (BH_SPREAD_BASES), so their pair straddles the mass centre and the weight's moment about the
+    closing axis is shared by both (a pair to one side leaves it to the nearer finger's friction).
+    Alg. 8's displacements along a frame's X so become more draws around the mass centre."""
+    x = np.einsum("nij,ni->nj", frames[:, :3, :3], center - frames[:, :3, 3])[:, 0]
+    out = frames.copy()
+    out[:, :3, 3] += x[:, None] * frames[:, :3, 0]
+    return out
 
 
 @lru_cache(maxsize=None)
@@ -152,6 +164,23 @@ def contacts(caster, frames: np.ndarray, robot, spread: float = 0.0) -> Contacts
     return out
 
 
+def _centre_line(first, length, point):
+    """The touching link point, moved to the link's centre line (ACROSS[0]) where that touches
+    too, within GAP: a link lying flat on a face touches it across its width, and the patch's
+    centre is the contact, not the edge that a tie (or a hair's tilt) makes first. `first` (n, 3,
+    P) the chord index + mu of each point's first touch, `length` the chords' lengths."""
+    n_links = len(LINK_POINTS)
+    along = point % n_links                                  # ACROSS-major: index = side * n_links + along
+    t0 = np.take_along_axis(first, point[..., None], 2)[..., 0]
+    tc = np.take_along_axis(first, along[..., None], 2)[..., 0]
+    chord = np.where(np.isfinite(tc), np.floor(np.minimum(tc, length.shape[-1] - 1)), 0).astype(int)
+    step = np.take_along_axis(np.take_along_axis(length, along[..., None, None], 2)[..., 0, :],
+                              chord[..., None], 2)[..., 0]
+    with np.errstate(invalid="ignore"):
+        flat = np.isfinite(tc) & ((tc - t0) * step <= GAP)
+    return np.where(flat, along, point)
+
+
 def _swept(caster, frames: np.ndarray, robot, spread: float) -> Contacts:
     curves, thetas = fingertip_curves(robot, float(spread))
     n = len(frames)
@@ -170,7 +199,7 @@ def _swept(caster, frames: np.ndarray, robot, spread: float) -> Contacts:
     when = np.where(hit, np.arange(shape[3]) + mu, np.inf)                    # chord index + mu
     first_point = np.where(entering, when, np.inf).min(3)                     # (n, 3, P)
     inside = (np.where(entering, np.inf, when).min(3) < first_point).any((1, 2))
-    point = first_point.argmin(2)                                             # the link point that touches first
+    point = _centre_line(first_point, length, first_point.argmin(2))          # the link point that touches first
     t = np.take_along_axis(first_point, point[..., None], 2)[..., 0]          # (n, 3)
     valid = np.isfinite(t).all(1) & (t > 1e-3).all(1) & ~inside  # t = 0: touching at the open position
     chord_k = np.where(np.isfinite(t), np.floor(t), 0).astype(int)

@@ -133,6 +133,7 @@ def candidate_batches(robot, obj: ObjectModel, displacements: int = 2, tilts: in
             yield gripper3.contacts(obj.caster, frames[i:i + per])
         return
     frames = grasp_frames(obj.inertia, obj.extents, displacements=1, tilts=0, spins=BARRETT_SPINS, rng=rng)
+    frames = barrett.mass_centred(frames, obj.inertia.center)
     frames = barrett.standoff_frames(barrett.centred_frames(frames, obj.mesh.vertices), obj)
     for s in BARRETT_SPREADS:
         yield barrett.contacts(obj.caster, frames, robot, s)
