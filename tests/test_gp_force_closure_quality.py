@@ -112,6 +112,31 @@ def test_batched_linf_agrees_with_qhull_on_random_grasps(mu, m):
     np.testing.assert_allclose(q, ref, rtol=0, atol=1e-9)
 
 
+def test_batched_linf_hold_with_force_bounds_agrees_with_qhull():
+    """Each contact's normal force bounded by its own limit (conv({0} U limit_i W_i)): the L-infinity
+    quality and its hold quality (the cut by zero torque) against qhull's hull of the Minkowski sums."""
+    from gp_node.quality import hold_quality
+
+    def sums(w, lim):
+        per = np.concatenate([np.zeros((3, 1, 6)), w.reshape(3, -1, 6) * lim[:, None, None]], 1)
+        out = per[0]
+        for x in per[1:]:
+            out = (out[:, None] + x[None]).reshape(-1, 6)
+        return out
+    rng = np.random.default_rng(4)
+    n = 60
+    pts = rng.normal(size=(n, 3, 3))
+    nrm = -pts + 0.3 * rng.normal(size=(n, 3, 3))
+    nrm /= np.linalg.norm(nrm, axis=2, keepdims=True)
+    center, radius, lim = rng.normal(size=3) * 0.3, 1.7, rng.uniform(0.5, 2.0, (n, 3))
+    w = primitive_wrenches(pts, nrm, center, radius, 1.0, 4)
+    q, hold = linf_qualities(pts, nrm, center, radius, 1.0, 4, limits=lim, hold=True)
+    assert (q > 0).sum() >= 20
+    np.testing.assert_allclose(q, [l1_quality(sums(x, b)) for x, b in zip(w, lim)], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(hold, [hold_quality(sums(x, b)) for x, b in zip(w, lim)], rtol=0, atol=1e-9)
+    assert (hold >= q - 1e-12).all()
+
+
 def test_batched_linf_on_symmetric_box_grasps_and_collinear_contacts():
     """Parallel normals and coplanar contacts (degenerate sums) agree with qhull; collinear
     contacts, which resist no torque about their line, give 0; L-infinity >= L1 (a unit sum of

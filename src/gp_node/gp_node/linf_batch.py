@@ -38,21 +38,29 @@ def _dot(x, y):
     return np.einsum("...i,...i->...", x, y)
 
 
-def linf_qualities(points, normals, center, radius, mu: float, m: int = 4) -> np.ndarray:
+def linf_qualities(points, normals, center, radius, mu: float, m: int = 4, limits=None, hold: bool = False):
     """(N,) L-infinity quality of each grasp (contacts (N, 3, 3), inward unit normals), torques
-    over r: the value of quality.linf_quality(force_closure.primitive_wrenches(...)) per grasp."""
+    over r: the value of quality.linf_quality(force_closure.primitive_wrenches(...)) per grasp.
+
+    `limits` (N, 3) or (3,): each contact's normal force bound (default 1: the wrench sets are
+    conv({0} U limit_i W_i); a face's directions do not change with its scale, so the candidate
+    normals are the same). `hold`: also (N,) the L-infinity hold quality, the set cut by the pure
+    forces at the mass centre (zero torque): the largest force there, in every direction, that the
+    contacts resist within their bounds (each candidate a = (v, omega) bounds the cut at h(a) / |v|);
+    with bounds in newtons it is in newtons, to compare with the weight and the carry's inertia."""
     points = np.asarray(points, float).reshape(-1, 3, 3)
     normals = np.asarray(normals, float).reshape(-1, 3, 3)
     radius = np.broadcast_to(np.asarray(radius, float), (len(points),))
+    limits = np.broadcast_to(np.ones(3) if limits is None else np.asarray(limits, float), (len(points), 3))
     c = (points - center) / radius[:, None, None]
     f = cone_edges(normals, mu, m, points)                       # (N, 3, m, 3)
-    out = np.zeros(len(points))
+    out = np.zeros((2, len(points)))
     for i in range(0, len(points), CHUNK):
-        out[i:i + CHUNK] = _chunk(f[i:i + CHUNK], c[i:i + CHUNK], normals[i:i + CHUNK])
-    return out
+        out[:, i:i + CHUNK] = _chunk(f[i:i + CHUNK], c[i:i + CHUNK], normals[i:i + CHUNK], limits[i:i + CHUNK])
+    return (out[0], out[1]) if hold else out[0]
 
 
-def _chunk(f, c, n):
+def _chunk(f, c, n, limits):
     k, m = len(f), f.shape[2]
     nxt = np.roll(f, -1, 2)
     faces2 = np.concatenate([n[:, :, None], cross(f, nxt)], 2)  # (k, 3, m + 1, 3): base, side triangles
@@ -88,10 +96,14 @@ def _chunk(f, c, n):
     v = np.concatenate([v_r, v_f.reshape(k, -1, 3)], 1)
     g = v[:, :, None] + cross(omega[:, :, None], c[:, None])                # (k, K, 3, 3)
     s = np.einsum("nkia,nila->nkil", g, f)                                  # g_i . f_il  (k, K, 3, m)
-    up = np.maximum(s.max(-1), 0.0).sum(-1)
-    down = np.maximum(-s.min(-1), 0.0).sum(-1)
-    norm = np.sqrt(_dot(v, v) + _dot(omega, omega))
+    up = (np.maximum(s.max(-1), 0.0) * limits[:, None]).sum(-1)
+    down = (np.maximum(-s.min(-1), 0.0) * limits[:, None]).sum(-1)
+    force = np.sqrt(_dot(v, v))
+    norm = np.sqrt(force ** 2 + _dot(omega, omega))
     ok = norm > 1e-12 * np.maximum(np.abs(g).max((-1, -2)), 1e-300)
     with np.errstate(divide="ignore", invalid="ignore"):
-        best = np.where(ok, np.minimum(up, down) / norm, np.inf).min(1)
-    return np.where(np.isfinite(best), np.maximum(best, 0.0), 0.0)
+        h = np.minimum(up, down)
+        best = np.where(ok, h / norm, np.inf).min(1)
+        cut = np.where(ok & (force > 1e-12 * norm), h / force, np.inf).min(1)
+    inside = np.isfinite(best) & (best > 0)
+    return np.where(inside, best, 0.0), np.where(inside & np.isfinite(cut), cut, 0.0)
