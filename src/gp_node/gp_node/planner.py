@@ -123,8 +123,9 @@ def concatenate(parts) -> gripper3.Contacts:
 def candidate_batches(robot, obj: ObjectModel, displacements: int = 2, tilts: int = 1, spins: int = 4,
                       rng=None):
     """The candidates in generation order (Alg. 8), in batches: for the gripper one per frame
-    position (the mass centre first), for the Barrett hand one per spread, its frames also centred
-    across its closing axis (barrett.centred_frames) and standing off (barrett.standoff_frames).
+    position (the mass centre first), for the Barrett hand one per spread, its frames moved along
+    their X onto the mass centre (barrett.mass_centred), centred across their closing axis
+    (barrett.centred_frames) and standing off (barrett.standoff_frames).
     `rng` perturbs the frames (frames.perturbed; None: the bare grid)."""
     if robot.end_effector == "gripper3":
         frames = grasp_frames(obj.inertia, obj.extents, displacements=displacements, tilts=tilts, spins=spins,
