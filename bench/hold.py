@@ -1,6 +1,6 @@
 """Do the planned grasps hold? Each one simulated in MuJoCo: lifted, shaken and tilted (issue 15).
 
-    source env.sh && python bench/hold.py [--quick] [--end-effector gripper3|barrett|both] [--top 5]
+    source env.sh && python bench/hold.py [--quick] [--end-effector gripper3|barrett|both] [--top 5] [--rankings]
 
 Per object, gP plans free-hand grasps (object at the origin, `collect` 20, seed 0); the best one
 (by the ranking value, the robust quality) and the top 5 are simulated, and the best by the plain
@@ -24,6 +24,8 @@ quality (L1 x penalty) too, for the comparison of the rankings. The model:
 Verdict on the object's pose in the hand frame at the end: held (drift <= 5 mm and 5 deg),
 slipped (<= 30 mm, still between the fingers), dropped. Prints per hand and set the planner's
 success and the held rates of the best grasps (robust and plain ranking) and of the top 5.
+--rankings: every collected grasp is simulated, and each ranking's best and top 3 held are counted
+(run_rankings), to see how much the ranking loses against the candidates.
 Each miss is printed with why: the weight's moment about the contacts, the load against the grip's
 friction, and the force the squeeze (FORCES: each contact's normal force bounded by its drive's) resists
 at the mass centre in its weakest direction (the L-infinity hold quality, linf_batch) against m (g + shake).
@@ -293,6 +295,47 @@ def run_set(robot, hand, label, items, top):
                   f"{mass * (9.81 + SHAKE):.1f} N")
 
 
+RANKINGS = {"robust (gP's)": lambda g: g.quality_robust, "hold (L1)": lambda g: g.quality_hold,
+            "plain (L1 x penalty)": lambda g: g.quality}
+
+
+def run_rankings(robot, hand, label, items):
+    """Every collected grasp simulated, then each ranking's best and top 3 held: how much the ranking
+    loses against the candidates (an object where none of them holds counts against every ranking).
+    The L-infinity hold (linf_batch with the drives' bounds FORCES) is ranked too."""
+    per = []
+    for name, raw in items:
+        try:
+            obj = ObjectModel.build(checked_mesh(raw.vertices, raw.faces)[0])
+        except MeshError:
+            continue
+        if not fits(obj, hand) or too_heavy(MASS.get(name, 0.0), hand):
+            continue
+        grasps, _ = plan(robot, obj, np.eye(4), free_hand=True, seed=0)
+        if not grasps:
+            continue
+        try:
+            parts = physics_parts(obj.mesh)
+        except DecompositionError:
+            continue
+        mass = MASS.get(name, DENSITY * obj.mesh.volume)
+        density = mass / sum(p.volume for p in parts)
+        held = np.array([simulate(parts, g, hand, density)[0] == "held" for g in grasps])
+        _, linf_hold = linf_qualities(np.array([g.contacts for g in grasps]), np.array([g.normals for g in grasps]),
+                                      obj.inertia.center, obj.inertia.radius, MU, 8, limits=FORCES[hand], hold=True)
+        values = {k: np.array([f(g) for g in grasps]) for k, f in RANKINGS.items()}
+        values["L-infinity hold"] = linf_hold
+        per.append((name, held, values))
+        print(f"  {name:<28} {held.sum()}/{len(held)} of the grasps held; best held by: "
+              + ", ".join(k for k, v in values.items() if held[np.argmax(v)]), flush=True)
+    print(f"-> {hand}, {label}: {len(per)} objects; a held grasp among the collected on "
+          f"{sum(h.any() for _, h, _ in per)}")
+    for k in per[0][2] if per else ():
+        best = sum(h[np.argmax(v[k])] for _, h, v in per)
+        top3 = sum(h[np.argsort(-v[k], kind="stable")[:3]].sum() for _, h, v in per)
+        print(f"   ranked by {k:<22} best held {best}/{len(per)}, top 3 held {top3}/{sum(min(3, len(h)) for _, h, _ in per)}")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="the generated shapes and the first 12 YCB objects")
@@ -300,6 +343,7 @@ def main():
     ap.add_argument("--top", type=int, default=5)
     ap.add_argument("--sets", default="generated,YCB", help="which object sets: generated, YCB or both")
     ap.add_argument("--only", default="", help="comma-separated YCB names (a subset)")
+    ap.add_argument("--rankings", action="store_true", help="simulate every collected grasp and compare the rankings")
     args = ap.parse_args()
     only = set(filter(None, args.only.split(",")))
     hands = ["gripper3", "barrett"] if args.end_effector == "both" else [args.end_effector]
@@ -310,7 +354,11 @@ def main():
             run_set(robot, hand, "generated", generated(), args.top)
         if "YCB" in args.sets:
             print(f"\n{hand}: YCB objects that fit")
-            run_set(robot, hand, "YCB", ycb(12 if args.quick else None, only), args.top)
+            items = ycb(12 if args.quick else None, only)
+            if args.rankings:
+                run_rankings(robot, hand, "YCB", items)
+            else:
+                run_set(robot, hand, "YCB", items, args.top)
 
 
 if __name__ == "__main__":
