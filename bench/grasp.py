@@ -134,54 +134,43 @@ def table_for(label, rows):
                   f"{'yes' if r['hand'] else 'no'}; {r['counts']}")
 
 
+def _rate(count, work) -> float:
+    """Median over 3 runs of `count` items / the seconds `work()` takes."""
+    rates = []
+    for _ in range(3):
+        t = time.perf_counter()
+        work()
+        rates.append(count / (time.perf_counter() - t))
+    return float(np.median(rates))
+
+
 def throughput():
     rng = np.random.default_rng(0)
     n = 1_000_000
     pts = rng.normal(size=(n, 3, 3))
     nrm = -pts + 0.3 * rng.normal(size=(n, 3, 3))
     nrm /= np.linalg.norm(nrm, axis=2, keepdims=True)
-    rates = []
-    for _ in range(3):
-        t = time.perf_counter()
-        li_force_closure(pts, nrm, 0.5)
-        rates.append(n / (time.perf_counter() - t))
+    rate = _rate(n, lambda: li_force_closure(pts, nrm, 0.5))
     fc = li_force_closure(pts[:20000], nrm[:20000], 0.5)
     p, n = pts[:20000][fc][:1000], nrm[:20000][fc][:1000]
     w = primitive_wrenches(p, n, np.zeros(3), 1.0, 0.5, 8)
-    qrates, hrates = [], []
-    for _ in range(3):
-        t = time.perf_counter()
-        l1_qualities(p, n, np.zeros(3), 1.0, 0.5, 8)
-        qrates.append(len(p) / (time.perf_counter() - t))
-        t = time.perf_counter()
-        for x in w:
-            l1_quality(x)
-        hrates.append(len(w) / (time.perf_counter() - t))
-    print(f"\nforce-closure filter (Li, vectorised): {np.median(rates):,.0f} contact triples/s")
-    print(f"L1 quality (exact, batched, m = 8): {np.median(qrates):,.0f} force-closure grasps/s "
-          f"(qhull per grasp: {np.median(hrates):,.0f}/s)")
+    qrate = _rate(len(p), lambda: l1_qualities(p, n, np.zeros(3), 1.0, 0.5, 8))
+    hrate = _rate(len(w), lambda: [l1_quality(x) for x in w])
+    print(f"\nforce-closure filter (Li, vectorised): {rate:,.0f} contact triples/s")
+    print(f"L1 quality (exact, batched, m = 8): {qrate:,.0f} force-closure grasps/s (qhull per grasp: {hrate:,.0f}/s)")
     w4 = primitive_wrenches(p[:40], n[:40], np.zeros(3), 1.0, 0.5, 4)
-    lrates, lhrates = [], []
-    for _ in range(3):
-        t = time.perf_counter()
-        linf_qualities(p, n, np.zeros(3), 1.0, 0.5, 4)
-        lrates.append(len(p) / (time.perf_counter() - t))
-        t = time.perf_counter()
-        for x in w4:
-            linf_quality(x)
-        lhrates.append(len(w4) / (time.perf_counter() - t))
-    print(f"L-infinity quality (exact, batched, m = 4): {np.median(lrates):,.0f} force-closure grasps/s "
-          f"(qhull per grasp: {np.median(lhrates):,.0f}/s)")
+    lrate = _rate(len(p), lambda: linf_qualities(p, n, np.zeros(3), 1.0, 0.5, 4))
+    lhrate = _rate(len(w4), lambda: [linf_quality(x) for x in w4])
+    print(f"L-infinity quality (exact, batched, m = 4): {lrate:,.0f} force-closure grasps/s "
+          f"(qhull per grasp: {lhrate:,.0f}/s)")
     obj = ObjectModel.build(trimesh.creation.box((0.05, 0.04, 0.07)))
     grasps, _ = plan(load("gripper3"), obj, np.eye(4), free_hand=True)
     p, n = np.array([g.contacts for g in grasps]), np.array([g.normals for g in grasps])
-    rrates = []
-    for k in range(3):
-        t = time.perf_counter()
-        robust_l1(obj.caster, p, n, obj.inertia.center, obj.inertia.radius, 0.5, np.random.default_rng(k))
-        rrates.append(len(p) / (time.perf_counter() - t))
-    print(f"robust quality ({SAMPLES} samples of {EDGES}-edge cones, batched): {np.median(rrates):,.0f} grasps/s "
-          f"({1e3 * 20 / np.median(rrates):.1f} ms for the 20 grasps of a plan)")
+    seeds = iter(range(3))
+    rrate = _rate(len(p), lambda: robust_l1(obj.caster, p, n, obj.inertia.center, obj.inertia.radius, 0.5,
+                                            np.random.default_rng(next(seeds))))
+    print(f"robust quality ({SAMPLES} samples of {EDGES}-edge cones, batched): {rrate:,.0f} grasps/s "
+          f"({1e3 * 20 / rrate:.1f} ms for the 20 grasps of a plan)")
 
 
 def main():

@@ -116,7 +116,7 @@ def fits(obj, hand) -> bool:
 def too_heavy(mass, hand) -> bool:
     """No grasp of this hand can hold it through the shake: its weight plus the shake's inertia,
     m (g + SHAKE), above the most friction the squeeze gives, mu x the fingers' summed force."""
-    return mass * (9.81 + SHAKE) > MU * FORCE * (2 if hand == "gripper3" else 3)
+    return mass * (9.81 + SHAKE) > MU * sum(FORCES[hand])
 
 
 def _floats(a):
@@ -239,6 +239,13 @@ def physics_parts(mesh):
     return coacd_parts(mesh, threshold=0.04, max_parts=24, budget=600)
 
 
+def weighed(name, obj, parts) -> tuple[float, float]:
+    """(the object's mass, the density that gives its physics parts that mass): a YCB object's
+    published mass, else its volume's at DENSITY; the parts (hulls: a thin wall's overfill) weigh it."""
+    mass = MASS.get(name, DENSITY * obj.mesh.volume)
+    return mass, mass / sum(p.volume for p in parts)
+
+
 def run_set(robot, hand, label, items, top):
     rows = []
     for name, raw in items:
@@ -264,13 +271,12 @@ def run_set(robot, hand, label, items, top):
         except DecompositionError as e:
             print(f"  {name:<28} no physics model ({e.name}: {e.detail}), not simulated", flush=True)
             continue
-        mass = MASS.get(name, DENSITY * obj.mesh.volume)
-        density = mass / sum(p.volume for p in parts)      # the parts (hulls: a thin wall's overfill) weigh the object's mass
+        mass, density = weighed(name, obj, parts)
         plain = max(grasps, key=lambda g: g.quality)
         verdicts = [simulate(parts, g, hand, density) for g in grasps[:top]]
         v_plain = verdicts[0] if plain is grasps[0] else simulate(parts, plain, hand, density)
-        offset = np.linalg.norm(grasps[0].contacts.mean(0) - obj.inertia.center)
         best = grasps[0]
+        offset = np.linalg.norm(best.contacts.mean(0) - obj.inertia.center)
         _, resisted = linf_qualities(best.contacts[None], best.normals[None], obj.inertia.center, obj.inertia.radius,
                                      MU, 8, limits=FORCES[hand], hold=True)
         rows.append((name, dt, verdicts[0], v_plain, verdicts, (mass, offset, best.quality_hold, resisted[0])))
@@ -287,7 +293,7 @@ def run_set(robot, hand, label, items, top):
     for r in found:
         if r[2][0] != "held":   # why: the weight's moment about the grasp, the load against the grip's friction
             mass, offset, hold, resisted = r[5]
-            load = mass * (9.81 + SHAKE) / (MU * FORCE * (2 if hand == "gripper3" else 3))
+            load = mass * (9.81 + SHAKE) / (MU * sum(FORCES[hand]))
             print(f"   miss: {r[0]}: {r[2][0]}, drift {1e3 * r[2][1]:.1f} mm; {mass:.3f} kg, contacts' centre "
                   f"{1e3 * offset:.0f} mm from the mass centre (weight's moment {mass * 9.81 * offset:.3f} N m), "
                   f"load {100 * load:.0f}% of the grip's friction, hold quality {hold:.4f}; the squeeze resists "
@@ -318,8 +324,7 @@ def run_rankings(robot, hand, label, items):
             parts = physics_parts(obj.mesh)
         except DecompositionError:
             continue
-        mass = MASS.get(name, DENSITY * obj.mesh.volume)
-        density = mass / sum(p.volume for p in parts)
+        mass, density = weighed(name, obj, parts)
         held = np.array([simulate(parts, g, hand, density)[0] == "held" for g in grasps])
         _, linf_hold = linf_qualities(np.array([g.contacts for g in grasps]), np.array([g.normals for g in grasps]),
                                       obj.inertia.center, obj.inertia.radius, MU, 8, limits=FORCES[hand], hold=True)

@@ -54,6 +54,14 @@ def test_li_agrees_with_the_general_test_on_random_contacts():
     assert (li == inner).mean() > 0.95
 
 
+def random_grasps(rng, n):
+    """n random contact triples with inward-ish unit normals, a mass centre and r (the draws in that order)."""
+    pts = rng.normal(size=(n, 3, 3))
+    nrm = -pts + 0.3 * rng.normal(size=(n, 3, 3))
+    nrm /= np.linalg.norm(nrm, axis=2, keepdims=True)
+    return pts, nrm, rng.normal(size=3) * 0.3, 1.7
+
+
 def l1(pts, nrm, center, radius, mu=MU):
     return l1_quality(primitive_wrenches(pts[None], nrm[None], center, radius, mu)[0])
 
@@ -63,10 +71,7 @@ def test_batched_l1_agrees_with_qhull_on_random_grasps(mu, m):
     """The exact batched L1 (facets from the three polygons' faces) against scipy's hull."""
     rng = np.random.default_rng(11)
     n = 3000
-    pts = rng.normal(size=(n, 3, 3))
-    nrm = -pts + 0.3 * rng.normal(size=(n, 3, 3))
-    nrm /= np.linalg.norm(nrm, axis=2, keepdims=True)
-    center, radius = rng.normal(size=3) * 0.3, 1.7
+    pts, nrm, center, radius = random_grasps(rng, n)
     ref = np.array([l1_quality(w) for w in primitive_wrenches(pts, nrm, center, radius, mu, m)])
     q = l1_qualities(pts, nrm, center, radius, mu, m)
     assert (ref > 0).sum() >= 200 and (ref == 0).sum() >= 200   # both kinds well represented
@@ -80,10 +85,7 @@ def test_batched_hold_quality_agrees_with_qhull_and_is_lower_off_the_mass_centre
     from gp_node.quality import hold_quality
 
     rng = np.random.default_rng(5)
-    pts = rng.normal(size=(600, 3, 3))
-    nrm = -pts + 0.3 * rng.normal(size=(600, 3, 3))
-    nrm /= np.linalg.norm(nrm, axis=2, keepdims=True)
-    center, radius = rng.normal(size=3) * 0.3, 1.7
+    pts, nrm, center, radius = random_grasps(rng, 600)
     wrenches = primitive_wrenches(pts, nrm, center, radius, MU, 8)
     ref = np.array([hold_quality(w) for w in wrenches])
     q, hold = l1_qualities(pts, nrm, center, radius, MU, 8, hold=True)
@@ -102,10 +104,7 @@ def test_batched_linf_agrees_with_qhull_on_random_grasps(mu, m):
     against scipy's hull of the (m + 1)^3 sums."""
     rng = np.random.default_rng(3)
     n = 100
-    pts = rng.normal(size=(n, 3, 3))
-    nrm = -pts + 0.3 * rng.normal(size=(n, 3, 3))
-    nrm /= np.linalg.norm(nrm, axis=2, keepdims=True)
-    center, radius = rng.normal(size=3) * 0.3, 1.7
+    pts, nrm, center, radius = random_grasps(rng, n)
     ref = np.array([linf_quality(w) for w in primitive_wrenches(pts, nrm, center, radius, mu, m)])
     q = linf_qualities(pts, nrm, center, radius, mu, m)
     assert (ref > 0).sum() >= 12 and (ref == 0).sum() >= 12
@@ -125,10 +124,8 @@ def test_batched_linf_hold_with_force_bounds_agrees_with_qhull():
         return out
     rng = np.random.default_rng(4)
     n = 60
-    pts = rng.normal(size=(n, 3, 3))
-    nrm = -pts + 0.3 * rng.normal(size=(n, 3, 3))
-    nrm /= np.linalg.norm(nrm, axis=2, keepdims=True)
-    center, radius, lim = rng.normal(size=3) * 0.3, 1.7, rng.uniform(0.5, 2.0, (n, 3))
+    pts, nrm, center, radius = random_grasps(rng, n)
+    lim = rng.uniform(0.5, 2.0, (n, 3))
     w = primitive_wrenches(pts, nrm, center, radius, 1.0, 4)
     q, hold = linf_qualities(pts, nrm, center, radius, 1.0, 4, limits=lim, hold=True)
     assert (q > 0).sum() >= 20
