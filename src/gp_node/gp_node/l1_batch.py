@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from imap_core.vector import cross
+from imap_core.vector import cross, dot
 
 from .force_closure import cone_edges
 
@@ -53,19 +53,15 @@ def l1_qualities(points, normals, center, radius, mu: float, m: int = 8, hold: b
     return (out[0], out[1]) if hold else out[0]
 
 
-def _dot(x, y):
-    return np.einsum("...i,...i->...", x, y)
-
-
 def _twist(g, c):
     """(n, K, 6) motions (v, omega) whose velocities at the contacts c (n, 3, 3) are g (n, K, 3, 3)
     (rigid: only the parts that determine the motion are read)."""
     u, w = c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]
     nn = cross(u, w)
-    nu = cross(nn, u) / _dot(u, u)[:, None]
+    nu = cross(nn, u) / dot(u, u)[:, None]
     d2, d3 = g[:, :, 1] - g[:, :, 0], g[:, :, 2] - g[:, :, 0]   # omega x u, omega x w
-    omega = (_dot(d3, nn[:, None])[..., None] * u[:, None] - _dot(d2, nn[:, None])[..., None] * w[:, None]
-             + _dot(d2, nu[:, None])[..., None] * nn[:, None]) / _dot(nn, nn)[:, None, None]
+    omega = (dot(d3, nn[:, None])[..., None] * u[:, None] - dot(d2, nn[:, None])[..., None] * w[:, None]
+             + dot(d2, nu[:, None])[..., None] * nn[:, None]) / dot(nn, nn)[:, None, None]
     return np.concatenate([g[:, :, 0] - cross(omega, c[:, None, 0]), omega], -1)
 
 
@@ -86,20 +82,20 @@ def _chunk(f, c, n):
     scale = np.sqrt((f * f).sum(-1) + (cross(c[:, :, None], f) ** 2).sum(-1)).max((1, 2))  # max |w|
     u, w = c[:, 1] - c[:, 0], c[:, 2] - c[:, 0]
     plane = cross(u, w)
-    collinear = _dot(plane, plane) <= 1e-18 * _dot(u, u) * _dot(w, w)
+    collinear = dot(plane, plane) <= 1e-18 * dot(u, u) * dot(w, w)
     # two whole polygons: a cone on one side of the plane of the contacts
     side = np.einsum("nkmj,nj->nkm", f, plane)
-    tol = TOL * np.sqrt(_dot(plane, plane)) * np.sqrt((f * f).sum(-1)).max((1, 2))
+    tol = TOL * np.sqrt(dot(plane, plane)) * np.sqrt((f * f).sum(-1)).max((1, 2))
     one_side = ((side >= -tol[:, None, None]).all(2) | (side <= tol[:, None, None]).all(2)).any(1)
 
     # an edge of each polygon: g_i = b n_i + l_i e_i, rigid constraints on (c_1 - c_2), (c_2 - c_3), (c_3 - c_1)
     d = np.roll(f, -1, 2) - f                                    # edges (n, 3, m, 3)
     e = cross(d, f)
     c12, c23, c31 = c[:, 0] - c[:, 1], c[:, 1] - c[:, 2], c[:, 2] - c[:, 0]
-    A, F = _dot(e[:, 0], c12[:, None])[E1], _dot(e[:, 0], c31[:, None])[E1]
-    B, C = _dot(e[:, 1], c12[:, None])[E2], _dot(e[:, 1], c23[:, None])[E2]
-    D, E = _dot(e[:, 2], c23[:, None])[E3], _dot(e[:, 2], c31[:, None])[E3]
-    u1, u2, u3 = (_dot(n[:, i] - n[:, j], cij)[:, None, None, None]
+    A, F = dot(e[:, 0], c12[:, None])[E1], dot(e[:, 0], c31[:, None])[E1]
+    B, C = dot(e[:, 1], c12[:, None])[E2], dot(e[:, 1], c23[:, None])[E2]
+    D, E = dot(e[:, 2], c23[:, None])[E3], dot(e[:, 2], c31[:, None])[E3]
+    u1, u2, u3 = (dot(n[:, i] - n[:, j], cij)[:, None, None, None]
                   for i, j, cij in ((0, 1, c12), (1, 2, c23), (2, 0, c31)))
     b = A * C * E - B * D * F                     # the system [[A, -B, 0, u1], [0, C, -D, u2], [-F, 0, E, u3]]
     l1 = -(C * E * u1 + B * E * u2 + B * D * u3)
@@ -122,7 +118,7 @@ def _chunk(f, c, n):
     gram_v = np.einsum("nik,njk->nij", basis[..., :3], basis[..., :3])        # the force part (hold)
     norm_v = norm(gram_v)
     norm_a = norm(gram_v + np.einsum("nik,njk->nij", basis[..., 3:], basis[..., 3:]))
-    kappa = _dot(e, n[:, :, None])                  # b - g_i . n_i = -l_i kappa_i at the polygon's centre
+    kappa = dot(e, n[:, :, None])                  # b - g_i . n_i = -l_i kappa_i at the polygon's centre
     sides = [-l1 * kappa[:, 0][E1], -l2 * kappa[:, 1][E2], -l3 * kappa[:, 2][E3]]
     best = _least_offset(b, norm_a, sides, scale)
     hold = _least_offset(b, norm_v, sides, scale, norm_a)
@@ -131,18 +127,18 @@ def _chunk(f, c, n):
     for i, j, kk in PERMUTATIONS:
         dj, dk = c[:, j] - c[:, i], c[:, kk] - c[:, i]
         r1, r2 = cross(dj[:, None], d[:, j]), cross(dj[:, None], f[:, j])   # rows of the edge
-        s1, s2 = _dot(d[:, j], n[:, i, None]), _dot(f[:, j], n[:, i, None]) - 1
-        r3, s3 = cross(dk[:, None], f[:, kk]), _dot(f[:, kk], n[:, i, None]) - 1  # row of the vertex
+        s1, s2 = dot(d[:, j], n[:, i, None]), dot(f[:, j], n[:, i, None]) - 1
+        r3, s3 = cross(dk[:, None], f[:, kk]), dot(f[:, kk], n[:, i, None]) - 1  # row of the vertex
         r12 = cross(r1, r2)
         bb = np.einsum("nej,nvj->nev", r12, r3)                                   # (n, edge, vertex)
         omega = -(cross((s1[..., None] * r2 - s2[..., None] * r1)[:, :, None], r3[:, None])
                   + s3[:, None, :, None] * r12[:, :, None])
         v = bb[..., None] * n[:, i, None, None] - cross(omega, c[:, i, None, None])
-        vv = _dot(v, v)
-        norm_v, norm = np.sqrt(vv), np.sqrt(vv + _dot(omega, omega))
-        sides = [bb * (1 - _dot(n[:, i], n[:, j])[:, None, None]) - _dot(omega, cross(dj, n[:, j])[:, None, None])]
+        vv = dot(v, v)
+        norm_v, norm = np.sqrt(vv), np.sqrt(vv + dot(omega, omega))
+        sides = [bb * (1 - dot(n[:, i], n[:, j])[:, None, None]) - dot(omega, cross(dj, n[:, j])[:, None, None])]
         for nb in (np.roll(f[:, kk], 1, 1), np.roll(f[:, kk], -1, 1)):           # the vertex's neighbours
-            sides.append(bb * (1 - _dot(nb, n[:, i, None])[:, None]) - _dot(omega, cross(dk[:, None], nb)[:, None]))
+            sides.append(bb * (1 - dot(nb, n[:, i, None])[:, None]) - dot(omega, cross(dk[:, None], nb)[:, None]))
         best = np.minimum(best, _least_offset(bb, norm, sides, scale))
         hold = np.minimum(hold, _least_offset(bb, norm_v, sides, scale, norm))
     q, h = np.maximum(best, 0.0), np.maximum(hold, 0.0)

@@ -26,16 +26,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from imap_core.vector import cross
+from imap_core.vector import cross, dot
 
 from .force_closure import cone_edges
 
 CHUNK = 64      # grasps per vectorised pass
 I, J, K = [0, 1, 2], [1, 2, 0], [2, 0, 1]   # the three roles' contacts, in the three cyclic orders
-
-
-def _dot(x, y):
-    return np.einsum("...i,...i->...", x, y)
 
 
 def linf_qualities(points, normals, center, radius, mu: float, m: int = 4, limits=None, hold: bool = False):
@@ -81,12 +77,12 @@ def _chunk(f, c, n, limits):
     # 2-faces p_i, p_j at i and j (g_i = alpha p_i, g_j = beta p_j), an edge t at k
     pi, pj = faces2[:, I][:, :, :, None], faces2[:, J][:, :, None]          # (k, 3, F, 1, 3), (k, 3, 1, F, 3)
     e = cij[:, :, None, None]
-    alpha, beta = _dot(pj, e), _dot(pi, e)                                  # rigid: alpha p_i.cij = beta p_j.cij
-    omega0 = cross(e, alpha[..., None] * pi - beta[..., None] * pj) / _dot(cij, cij)[:, :, None, None, None]
+    alpha, beta = dot(pj, e), dot(pi, e)                                  # rigid: alpha p_i.cij = beta p_j.cij
+    omega0 = cross(e, alpha[..., None] * pi - beta[..., None] * pj) / dot(cij, cij)[:, :, None, None, None]
     v0 = alpha[..., None] * pi - cross(omega0, ci[:, :, None, None])
     gk0 = v0 + cross(omega0, ck[:, :, None, None])                          # (k, 3, F, F, 3)
     t = edges[:, K]                                                         # (k, 3, 2m, 3)
-    den = _dot(cross(cij, dk)[:, :, None], t)[:, :, None, None]             # (k, 3, 1, 1, 2m): d(g_k . t)/d gamma
+    den = dot(cross(cij, dk)[:, :, None], t)[:, :, None, None]             # (k, 3, 1, 1, 2m): d(g_k . t)/d gamma
     gam = -np.einsum("npabx,npex->npabe", gk0, t)                           # (k, 3, F, F, 2m)
     # (alpha, beta, omega0, v0) den + gamma (cij, -cij x c_i): the motion, scaled by den
     omega_f = omega0[..., None, :] * den[..., None] + gam[..., None] * e[..., None, :]
@@ -98,8 +94,8 @@ def _chunk(f, c, n, limits):
     s = np.einsum("nkia,nila->nkil", g, f)                                  # g_i . f_il  (k, K, 3, m)
     up = (np.maximum(s.max(-1), 0.0) * limits[:, None]).sum(-1)
     down = (np.maximum(-s.min(-1), 0.0) * limits[:, None]).sum(-1)
-    force = np.sqrt(_dot(v, v))
-    norm = np.sqrt(force ** 2 + _dot(omega, omega))
+    force = np.sqrt(dot(v, v))
+    norm = np.sqrt(force ** 2 + dot(omega, omega))
     ok = norm > 1e-12 * np.maximum(np.abs(g).max((-1, -2)), 1e-300)
     with np.errstate(divide="ignore", invalid="ignore"):
         h = np.minimum(up, down)

@@ -12,3 +12,8 @@ def cross(a, b) -> np.ndarray:
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
+
+
+def dot(a, b) -> np.ndarray:
+    """The dot product over the last axis, broadcast (einsum: no temporary of the products)."""
+    return np.einsum("...i,...i->...", a, b)
