@@ -8,8 +8,9 @@ taken through the face planes n . x <= d of its convex hull:
   - colliding with it (convex obstacles only): a box corner or centre inside, a sphere's centre
     inside, or a sphere crossing the nearest plane at a point of the obstacle;
   - otherwise unknown: coal decides (reach.HandChecker.free).
-A hand whose geometries' bounding spheres all miss the obstacle's is free of it without its planes
-(an obstacle across the room from the candidates costs nothing).
+A hand whose geometries' bounding spheres all miss the obstacle's, or all lie beyond one of its
+planes, is free of it without the geometries' own tests (an obstacle across the room, or a wall
+whose bounding sphere holds the room, costs one product).
 """
 from __future__ import annotations
 
@@ -38,6 +39,7 @@ class ConvexObstacles:
         reach = np.array([_radius(shape) for shape in shapes])
         for normals, offsets, convex, centre, radius in self.planes:
             near = np.flatnonzero((np.linalg.norm(poses[:, :, :3, 3] - centre, axis=2) < reach + radius).any(1))
+            near = near[~_separated(poses[near, :, :3, 3], reach, normals, offsets)]
             if not len(near):
                 continue
             hit = np.zeros(len(near), bool)
@@ -49,6 +51,16 @@ class ConvexObstacles:
             mine = out[near]
             out[near] = np.where(hit, COLLIDES, np.where(clear | (mine == COLLIDES), mine, UNKNOWN))
         return out
+
+
+def _separated(centres, radii, normals, offsets) -> np.ndarray:
+    """(N,) one hull plane leaves every geometry's bounding sphere (`centres` (N, G, 3), `radii` (G,))
+    outside: the whole hand is free of the hull (a wall's bounding sphere holds the room, its planes
+    do not)."""
+    if not np.isfinite(radii).all():
+        return np.zeros(len(centres), bool)
+    s = centres @ normals.T - offsets - radii[:, None]                  # (N, G, F)
+    return (s.min(1) > TOL).any(1)
 
 
 def _radius(shape) -> float:
