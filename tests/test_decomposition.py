@@ -251,3 +251,23 @@ def test_each_hand_of_a_double_grasp_comes_and_goes_clear_of_the_object_and_of_t
                     hand = _hand_geometries(robot, mover, joints, back)
                     assert not touch(hand, body), (seed, back)
                     assert not touch(hand, _hand_geometries(robot, holder)), (seed, back)
+
+
+def _footed_cup():
+    """A cup (outer radius 4 cm, 8 cm tall) with a 6 mm floor (z 5-11 mm) over a 5 mm deep foot
+    recess (radius 3 cm): the floor's pocket points lie nearer, through the floor, to the foot's
+    rim (~1.2 cm away) than to the inner corner they see (3.5 cm away)."""
+    cylinder = lambda r, z0, z1: trimesh.creation.cylinder(r, z1 - z0, sections=48).apply_translation(  # noqa: E731
+        (0, 0, (z0 + z1) / 2))
+    return trimesh.boolean.difference([cylinder(0.04, 0.0, 0.08), cylinder(0.035, 0.011, 0.09),
+                                       cylinder(0.03, -0.01, 0.005)], engine="manifold")
+
+
+def test_lien_amato_gives_a_pocket_the_notch_its_points_see():
+    cup = _footed_cup()
+    assert cup.is_volume
+    value, worst = lien_amato.worst_notches(cup)
+    assert value == pytest.approx(0.069, abs=0.003)                               # the well: 8 - 1.1 cm
+    mids = np.array([cup.vertices[e].mean(0) for e, _ in worst])
+    np.testing.assert_allclose(mids[:, 2], 0.011, atol=1e-6)                      # the inner corner,
+    np.testing.assert_allclose(np.linalg.norm(mids[:, :2], axis=1), 0.035, rtol=0.01)   # not the foot

@@ -19,6 +19,9 @@ convex (concavity <= lambda):
 """
 from __future__ import annotations
 
+import heapq
+import itertools
+
 import manifold3d
 import numpy as np
 import trimesh
@@ -30,26 +33,35 @@ SAMPLES = 3000          # points sampled on the hull per part (plus its facet ce
 FAN = 12                # planes about the notch edge, besides its two facets' planes
 MIN_ANGLE = np.radians(1.0)   # dihedral angles below this are tessellation, not notches
 TRIES = 4               # notches tried, worst first, when a notch has no cut
+DEEP = 256              # pocket points (of the deeper half) whose notch is found by sight
+SEEN = 16               # the nearest notches each of them looks at
 MAX_PARTS = 32          # a bound on the recursion (each cut adds at least one part)
 CHIP = 0.5             # a cut leaving less than CHIP x area^1.5 on one side only chips a sliver off
 AROUND = trimesh.creation.icosphere(1).vertices   # 42 directions to find the nearest wall
+HOLE_SAMPLES = 400      # hull points over a hole at most (each casts the 42)
 MIN_PIECE = 1e-4        # of the object's volume: pieces below this are cut-offs, dropped
 
 
-def pocket_points(mesh: trimesh.Trimesh, samples: int = SAMPLES, seed: int = 0):
+def pocket_points(mesh: trimesh.Trimesh, samples: int = SAMPLES, seed: int = 0, outside: bool = False,
+                  caster: Caster | None = None):
     """(points, depth): pocket points of `mesh` and their distance to the bridge above them (m),
     from rays cast along the convex hull's inward normals (4.4.1); depth ~0 where the hull lies on
-    the surface."""
+    the surface. `outside`: also (P, 3) points just off each pocket point on the side its ray came
+    from (out of the material: where paths to its notch start)."""
     hull = mesh.convex_hull
     points, face = trimesh.sample.sample_surface(hull, samples, seed=seed)
     big = np.flatnonzero(hull.area_faces > 1e-4 * hull.area)          # not slivers (normals unsure)
     points = np.concatenate([points, hull.triangles_center[big]])
     inward = -hull.face_normals[np.concatenate([face, big])]
     eps = 1e-4 * float(mesh.scale)                    # start outside, beyond float32 rounding
-    caster = Caster(mesh)
+    caster = Caster(mesh) if caster is None else caster
     hit, pocket, _, depth = caster.first(points - eps * inward, inward)
+    far = np.flatnonzero(~hit)      # through a hole: midway across the hull, or nearer a wall
+    if len(far) > HOLE_SAMPLES:     # (HOLE_SAMPLES of them, evenly drawn: the others left out)
+        keep = np.sort(np.concatenate([np.flatnonzero(hit), np.random.default_rng(seed).choice(far, HOLE_SAMPLES, False)]))
+        points, inward, hit, pocket, depth = points[keep], inward[keep], hit[keep], pocket[keep], depth[keep]
     depth = depth - eps
-    far = ~hit                      # through a hole: midway across the hull, or nearer a wall
+    far = ~hit
     if far.any():
         _, _, _, across = Caster(hull).first(points[far] + eps * inward[far], inward[far])
         mid = points[far] + np.where(np.isfinite(across), across / 2, 0.0)[:, None] * inward[far]
@@ -60,7 +72,12 @@ def pocket_points(mesh: trimesh.Trimesh, samples: int = SAMPLES, seed: int = 0):
         wall = dist[np.arange(m), k]
         pocket[far] = np.where(np.isfinite(wall)[:, None], at[np.arange(m), k], mid)
         depth[far] = np.minimum(np.where(np.isfinite(across), across / 2, 0.0), wall)
-    return pocket, np.maximum(depth, 0.0)
+    if not outside:
+        return pocket, np.maximum(depth, 0.0)
+    back = -inward
+    if far.any():
+        back[far] = np.where(np.isfinite(wall)[:, None], -AROUND[k], 0.0)
+    return pocket, np.maximum(depth, 0.0), pocket + 10 * eps * back
 
 
 def concavity(mesh: trimesh.Trimesh, samples: int = SAMPLES, seed: int = 0) -> float:
@@ -77,17 +94,46 @@ def notches(mesh: trimesh.Trimesh, min_angle: float = MIN_ANGLE):
 
 def worst_notches(mesh: trimesh.Trimesh, samples: int = SAMPLES, seed: int = 0, count: int = TRIES):
     """(the part's concavity, the `count` worst notches as [(edge (2,), facets (2,))], worst
-    first, those whose concavity exceeds half the part's only): no notch when convex."""
-    pocket, depth = pocket_points(mesh, samples, seed)
+    first, those whose concavity exceeds half the part's only): no notch when convex.
+
+    A notch's concavity is the largest depth of the pocket points that are nearest to it among the
+    notches they see (pocket_points' outside points to the notch's, a straight path outside the
+    material: embree rays), so that the floor of a cup is the inner corner's, not the foot ring's
+    under it, 5 mm away through the bottom."""
+    caster = Caster(mesh)
+    pocket, depth, off = pocket_points(mesh, samples, seed, outside=True, caster=caster)
     edges, faces = notches(mesh)
     if not len(edges):
         return float(depth.max()), []
-    _, nearest = cKDTree(mesh.vertices[edges].mean(1)).query(pocket)
+    mids = mesh.vertices[edges].mean(1)
+    deep = np.flatnonzero(depth > depth.max() / 2)            # the points that can make a worst notch
+    if len(deep) > DEEP:                                      # the deepest, and others evenly drawn
+        rest = np.delete(deep, depth[deep].argmax())
+        deep = np.append(deep[depth[deep].argmax()], np.random.default_rng(seed).choice(rest, DEEP - 1, False))
+    nearest = _nearest_seen(caster, off[deep], mids, mesh.face_normals[faces].sum(1))
+    if (nearest < 0).all():                                   # none sees one: the nearest then
+        nearest = cKDTree(mids).query(pocket[deep])[1]
+    deep, nearest = deep[nearest >= 0], nearest[nearest >= 0]
     score = np.zeros(len(edges))
-    np.maximum.at(score, nearest, depth)
+    np.maximum.at(score, nearest, depth[deep])
     order = np.argsort(-score)[:count]
     order = order[score[order] > score[order[0]] / 2]
     return float(score[order[0]]), [(edges[k], faces[k]) for k in order]
+
+
+def _nearest_seen(caster, origins, mids, outward, k: int = SEEN) -> np.ndarray:
+    """(P,) for each point of `origins` the nearest of its `k` nearest notches (midpoints `mids`,
+    facets' normal sums `outward`) reached by a straight path that meets no facet; -1 if none is."""
+    k = min(k, len(mids))
+    dist, idx = cKDTree(mids).query(origins, k=k)
+    dist, idx = dist.reshape(len(origins), k), idx.reshape(len(origins), k)
+    eps = 1e-3 * float(caster.mesh.scale)
+    ends = mids[idx] + eps * outward[idx] / np.linalg.norm(outward[idx], axis=-1, keepdims=True)
+    seg = ends - origins[:, None]
+    length = np.linalg.norm(seg, axis=-1)
+    hit, _, _, at = caster.first(np.repeat(origins, k, 0), (seg / length[..., None]).reshape(-1, 3))
+    seen = ~(hit & (at < length.ravel())).reshape(length.shape)
+    return np.where(seen.any(1), idx[np.arange(len(idx)), seen.argmax(1)], -1)
 
 
 def cutting_planes(mesh: trimesh.Trimesh, edge, faces, fan: int = FAN) -> np.ndarray:
@@ -111,20 +157,24 @@ def sections(mesh: trimesh.Trimesh, normals: np.ndarray, point) -> tuple[np.ndar
     d = (mesh.vertices - point) @ normals.T                          # (V, K)
     tol = 1e-6 * float(mesh.scale)                    # float32 vertices (manifold3d) lie on it too
     d = np.where(np.abs(d) < tol, -tol, d)            # on the plane: below (with a facet whose plane it is)
-    tri = mesh.vertices[mesh.faces] - point                           # (F, 3, 3)
     d0 = d[mesh.faces]                                                # (F, 3, K)
+    height = np.einsum("fj,fj->f", mesh.vertices[mesh.faces[:, 0]], mesh.face_normals) - \
+        mesh.face_normals @ np.asarray(point, float)                  # the facet's plane from `point`
+    above = (d0 > 0).all(1).astype(float)                             # (F, K) the facets' share above
+    crossed = np.flatnonzero(((d0 > 0).any(1) & (d0 < 0).any(1)).any(1))   # a few rows of facets
+    tri = mesh.vertices[mesh.faces[crossed]] - point                  # (C, 3, 3)
+    d0 = d0[crossed]
     d1, d2 = d0[:, [1, 2, 0]], d0[:, [2, 0, 1]]
     down, up = (d0 > 0) & (d1 < 0), (d0 < 0) & (d1 > 0)              # crossing edges
     t = np.where(down | up, d0 / np.where(down | up, d0 - d1, 1.0), 0.0)
     p = tri[:, :, None, :] + t[..., None] * (tri[:, [1, 2, 0]][:, :, None, :] - tri[:, :, None, :])
-    p_down = np.einsum("fekj,fek->fkj", p, down)                      # (F, K, 3)
+    p_down = np.einsum("fekj,fek->fkj", p, down)                      # (C, K, 3)
     p_up = np.einsum("fekj,fek->fkj", p, up)
     area = np.abs(0.5 * np.einsum("fki,ki->k", np.cross(p_down, p_up), normals))
     lone_up = (d0 > 0) & (d1 < 0) & (d2 < 0)
     lone_down = (d0 < 0) & (d1 > 0) & (d2 > 0)
     alone = d0 ** 2 / np.where(lone_up | lone_down, (d0 - d1) * (d0 - d2), 1.0)  # its corner's share
-    above = (d0 > 0).all(1) + (lone_up * alone).sum(1) + (lone_down * (1 - alone)).sum(1)   # (F, K)
-    height = np.einsum("fj,fj->f", tri[:, 0], mesh.face_normals)
+    above[crossed] += (lone_up * alone).sum(1) + (lone_down * (1 - alone)).sum(1)
     volume = np.einsum("f,f,fk->k", height, mesh.area_faces, above) / 3
     return area, volume
 
@@ -167,7 +217,8 @@ def _cut(part, edge, faces, floor) -> list[trimesh.Trimesh]:
 def decompose(mesh: trimesh.Trimesh, threshold: float = 0.05, max_parts: int = MAX_PARTS,
               samples: int = SAMPLES, seed: int = 0) -> tuple[list[trimesh.Trimesh], float]:
     """Alg. 13, repeated: lambda-approximate convex parts of a closed mesh, largest first, and
-    the largest concavity left among them (m).
+    the largest concavity left among them (m). The part of largest concavity is cut first, so that
+    the `max_parts` bound leaves the shallowest pockets.
 
     lambda = threshold x the object's size (its bounding-box diagonal). The default 0.05 (5 %,
     about 1 cm on a mug, 2 cm on the Fig. 4.11 bottle) is under the notches that matter for a
@@ -176,11 +227,17 @@ def decompose(mesh: trimesh.Trimesh, threshold: float = 0.05, max_parts: int = M
     gripper's fingertip (R_f = 1 cm) could not tell a shallower pocket from a flat facet."""
     lam = threshold * float(np.linalg.norm(mesh.extents))
     floor = MIN_PIECE * float(mesh.volume)
-    todo, done, left = [mesh], [], 0.0
-    while todo:
-        part = todo.pop()
+    todo, done, left = [], [], 0.0     # todo: a heap of (-concavity, order made, part, its worst notches)
+    made = itertools.count()
+
+    def add(part):
         value, worst = worst_notches(part, samples, seed)
-        pieces = []
+        heapq.heappush(todo, (-value, next(made), part, worst))
+
+    add(mesh)
+    while todo:
+        value, _, part, worst = heapq.heappop(todo)
+        value, pieces = -value, []
         if value > lam and len(done) + len(todo) + 1 < max_parts:
             for edge, faces in worst:
                 pieces = _cut(part, edge, faces, floor)
@@ -190,5 +247,6 @@ def decompose(mesh: trimesh.Trimesh, threshold: float = 0.05, max_parts: int = M
             done.append(part)
             left = max(left, value)
             continue
-        todo += pieces
+        for p in pieces:
+            add(p)
     return sorted(done, key=lambda p: -p.volume), left
