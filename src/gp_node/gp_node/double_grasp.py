@@ -2,13 +2,14 @@
 object, one on each component of a decomposition, whose hands do not collide with each other.
 
 The object is decomposed: first its approximate convex parts (Lien-Amato, the fast decomposition:
-a bottle's body and neck, a mug's body and handle), two by two; then the inertial-axes pairs of
+a bottle's body and neck, a mug's body and handle; at most PARTS; the small ones that touch merged,
+so that a handle cut up by its own curvature is one component), two by two; then the inertial-axes pairs of
 each of those parts (the pair across its length first, then the other two axes'), then the
 halves' own pairs, up to LEVELS (a convex bar: its two halves). For each pair of components the random
 grasp planner plans on each (frames from the component, contacts, quality and collisions of the
 whole object, hand alone, checked along the straight approach it will make and opened there:
 where the robots stand is decided later, by the exchange), and the pairs
-of grasps, best first by their lower quality, are checked hand against hand (coal: closed, and
+of grasps, best first by their lower quality (each component planned once per hand), are checked hand against hand (coal: closed, and
 each robot hand's way in and out past the other: Hands.apart). The first
 pair of hands apart is the answer; "if the planner finds a grasp for a second manipulator, a human
 will find it or even a better one". The second hand may be the human hand of 3.7.1 (human_hand).
@@ -32,7 +33,9 @@ from .reach import HandChecker, finger_joints
 LEVELS = 2          # inertial-axes decompositions in a row (the thesis' limit of tries)
 CANDIDATES = 10     # grasps planned on each component
 TRIES = 24          # pairs of components tried at most
-SMALLEST = 0.02     # of the object's volume: smaller parts are left ("small and less interesting")
+PARTS = 12          # approximate convex parts at most (their worst pockets cut first)
+SMALLEST = 0.02     # of the object's volume: smaller parts are left ("small and less interesting"),
+MIN_LENGTH = 0.04   # m: unless, merged with the small parts they touch, they are this long (a handle)
 HAND_WIDTH = {"gripper3": P.GRIPPER3_TIP_SPACING + 2 * P.GRIPPER3_TIP_RADIUS,   # m of the object a
               "barrett": 2 * P.BH_PALM_RADIUS,                                   # hand's fingers cover
               "human_hand": 2 * (FINGERS[1][1][1] + FINGER_RADIUS)}              # (index and middle)
@@ -78,7 +81,10 @@ def component_pairs(mesh, levels: int = LEVELS, threshold: float = 0.05):
     """Alg. 16's decompositions: the approximate convex parts of `mesh` two by two (largest
     first), then the three inertial-axes pairs of each part (or of `mesh`, convex), then those of
     each half, `levels` deep."""
-    parts = [p for p in lien_amato.decompose(mesh, threshold)[0] if p.volume >= SMALLEST * mesh.volume]
+    parts = lien_amato.decompose(mesh, threshold, max_parts=PARTS)[0]
+    small = [p for p in parts if p.volume < SMALLEST * mesh.volume]
+    parts = [p for p in parts if p.volume >= SMALLEST * mesh.volume] + \
+        [g for g in lien_amato.merged(small) if g.extents.max() >= MIN_LENGTH]
     if len(parts) > 1:
         yield from itertools.combinations(parts, 2)
     level = parts if len(parts) > 1 else [mesh]
@@ -129,15 +135,22 @@ def plan_double(robot_a, robot_b, obj, pose, obstacles=(), *, levels: int = LEVE
     place of the grasps when no pair of components gives two grasps whose hands are apart."""
     hands, counts, tried = Hands(robot_a, robot_b), Counts(), 0
     pairs = _assignments(object_pairs(obj, levels), robot_a.end_effector != robot_b.end_effector)
+    planned = {}       # (side, component) -> grasps: a component is planned once per hand
+
+    def grasps_on(side, robot, part):
+        if (side, id(part)) not in planned:
+            grasps, c = planner_of(robot)(robot, obj, pose, obstacles, free_hand=True, way_in=approach_line.FINE,
+                                          collect=CANDIDATES, part=obj.part(part), later=False, **kw)
+            counts.add(c)
+            planned[side, id(part)] = grasps
+        return planned[side, id(part)]
+
     for part_a, part_b in itertools.islice(pairs, TRIES):
         tried += 1
         found = []
-        for robot, part in ((robot_a, part_a), (robot_b, part_b)):
-            grasps, c = planner_of(robot)(robot, obj, pose, obstacles, free_hand=True, way_in=approach_line.FINE,
-                                          collect=CANDIDATES, part=obj.part(part), **kw)
-            counts.add(c)
-            found.append(grasps)
-            if not grasps:
+        for side, robot, part in ((0, robot_a, part_a), (1, robot_b, part_b)):
+            found.append(grasps_on(side, robot, part))
+            if not found[-1]:
                 break
         if len(found) < 2:
             continue

@@ -214,6 +214,32 @@ def _cut(part, edge, faces, floor) -> list[trimesh.Trimesh]:
     return []
 
 
+def merged(parts: list[trimesh.Trimesh]) -> list[trimesh.Trimesh]:
+    """The parts that touch (a cut's section: shared vertices) united into one closed mesh each
+    (manifold3d), largest first: the pieces of a handle cut up by its own curvature, whole again."""
+    if len(parts) < 2:
+        return list(parts)
+    tol = 1e-6 * max(float(p.scale) for p in parts)
+    trees = [cKDTree(p.vertices) for p in parts]
+    group = list(range(len(parts)))                      # union-find over touching parts
+
+    def root(i):
+        while group[i] != i:
+            group[i] = group[group[i]]
+            i = group[i]
+        return i
+    for i, j in itertools.combinations(range(len(parts)), 2):
+        if np.all(parts[i].bounds[0] <= parts[j].bounds[1] + tol) and \
+                np.all(parts[j].bounds[0] <= parts[i].bounds[1] + tol) and trees[i].query(parts[j].vertices, distance_upper_bound=tol)[0].min() <= tol:
+            group[root(i)] = root(j)
+    out = []
+    for r in {root(i) for i in range(len(parts))}:
+        members = [parts[i] for i in range(len(parts)) if root(i) == r]
+        out.append(members[0] if len(members) == 1 else _trimesh(manifold3d.Manifold.batch_boolean(
+            [_manifold(m) for m in members], manifold3d.OpType.Add)))
+    return sorted(out, key=lambda p: -p.volume)
+
+
 def decompose(mesh: trimesh.Trimesh, threshold: float = 0.05, max_parts: int = MAX_PARTS,
               samples: int = SAMPLES, seed: int = 0) -> tuple[list[trimesh.Trimesh], float]:
     """Alg. 13, repeated: lambda-approximate convex parts of a closed mesh, largest first, and
