@@ -12,7 +12,6 @@ from sensor_msgs.msg import JointState
 
 from genom import ETHER, BadInput, GenomError, convert
 from imap_interfaces.msg import ObjectModel as ObjectModelMsg
-from imap_core.friction import DEFAULT_FRICTION
 from imap_robots import fingertip_placement, joint_state, load
 from imap_robots.human_hand import HumanHand
 from imap_robots.scene import Scene
@@ -43,7 +42,7 @@ def _search(a, collect):
     robot = load(r.end_effector or "gripper3")
     start = None if r.free_hand else inputs.base(a, robot)
     obstacles = a.ids.world.obstacles(objs, but=r.object_id)
-    mu = r.friction or DEFAULT_FRICTION
+    mu = r.friction or a.params.friction
     try:
         grasps, counts, parts = plan_by_parts(robot, model, pose, obstacles, method=r.decomposition,
                                               free_hand=r.free_hand, seed=r.seed, collect=collect,
@@ -188,7 +187,7 @@ def plan_double_grasp(a):
     model, _, pose = inputs.target(a, objs, r.object_id, r.pose)
     giver = load(r.end_effector or "gripper3")
     receiver = end_effector(r.second_end_effector or giver.end_effector)   # or the human hand (3.7.1)
-    mu = r.friction or DEFAULT_FRICTION
+    mu = r.friction or a.params.friction
     # to the human the grasps cannot be swapped (a robot cannot take the human hand's): both hands are
     # planned free of what surrounds the object where it rests, so that the giver's picks it there
     around = a.ids.world.obstacles(objs) if isinstance(receiver, HumanHand) and r.object_id else ()

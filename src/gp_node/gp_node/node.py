@@ -19,6 +19,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 
 from genom import Activity, Component, Input, Poster, Task
+from imap_core.friction import DEFAULT_FRICTION
 from imap_interfaces.msg import Grasp, Objects
 from imap_interfaces.srv import (CheckCompatibility, Decompose, ExchangeConfigurations, PlanDoubleGrasp, PlanGrasp,
                                  PlanGraspSet, PlanPath, Regrasp, StablePlacements)
@@ -35,7 +36,8 @@ def _codels(plan, *fields):
 
 component = Component(
     name="gp",
-    parameters={"qarm": "qarm", "qarm2": "qarm2", "objmod": "objmod", "human": "human"},   # robots.py
+    parameters={"qarm": "qarm", "qarm2": "qarm2", "objmod": "objmod", "human": "human",   # robots.py
+                "friction": DEFAULT_FRICTION},   # of the requests that give none
     init=init,
     inputs=[Input("objects", "/{objmod}/poses", Objects, at_start=True),
             Input("meshes", "/{objmod}/meshes", Objects, at_start=True),

@@ -107,7 +107,7 @@ def read(path: str, topics=None):
         try:
             for schema, channel, message in make_reader(f).iter_messages(topics=topics):
                 if schema.id not in same:
-                    same[schema.id] = _installed(schema)
+                    same[schema.id] = installed(schema)
                 if not same[schema.id]:
                     skipped[channel.topic] = skipped.get(channel.topic, 0) + 1
                     continue
@@ -119,7 +119,7 @@ def read(path: str, topics=None):
               f"installed ones: " + ", ".join(f"{t} ({n})" for t, n in sorted(skipped.items())), file=sys.stderr)
 
 
-def _installed(schema) -> bool:
+def installed(schema) -> bool:
     """The type is installed with the fields the bag recorded (comments aside)."""
     try:
         return _fields(full_text(schema.name)) == _fields(schema.data.decode())

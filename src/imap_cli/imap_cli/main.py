@@ -46,13 +46,20 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--duration", type=float, default=None, help="s to record (default: until Ctrl-C)")
     r.add_argument("--topics", nargs="+", default=None, help="only these topics (default: all)")
 
-    b = sub.add_parser("bag", help="recorded runs: imap bag info|play bags/run.mcap")
-    b.add_argument("action", choices=["info", "play"])
+    b = sub.add_parser("bag", help="recorded runs: imap bag info|play|reissue bags/run.mcap")
+    b.add_argument("action", choices=["info", "play", "reissue"])
     b.add_argument("file")
     b.add_argument("--rate", type=float, default=1.0, help="play: recorded time per wall second")
     b.add_argument("--topics", nargs="+", default=None, help="play: only these topics (default: all)")
     b.add_argument("--delay", type=float, default=0.5, help="play: s between creating publishers and the first message")
     b.add_argument("--hold", action="store_true", help="play: keep the latched posters after the end, until Ctrl-C")
+    b.add_argument("--modules", default="gp", help="reissue: the modules whose requests are sent again (gp,objmod)")
+    b.add_argument("--graph", default=None, help="reissue: the graph file they come from (default graphs/imap.yaml)")
+    b.add_argument("-p", "--param", action="append", metavar="MODULE.PARAM:=VALUE",
+                   help="reissue: set a module parameter, e.g. -p gp.friction:=0.8")
+    b.add_argument("--attach", action="store_true", help="reissue: to the live modules (none started)")
+    b.add_argument("--report", default=None, help="reissue: write the comparison as JSON")
+    b.add_argument("--timeout", type=float, default=120.0, help="reissue: s for a module to start or answer")
 
     v = sub.add_parser("view", help="a recorded run as a rerun recording: imap view bags/run.mcap")
     v.add_argument("bag")
@@ -98,6 +105,8 @@ def main(argv=None) -> int:
         from .record import run
     elif args.verb == "bag" and args.action == "play":
         from .play import run
+    elif args.verb == "bag" and args.action == "reissue":
+        from .reissue import run
     elif args.verb == "bag":
         from .baginfo import run
     elif args.verb == "view":
