@@ -47,6 +47,18 @@ def test_another_friction_default_changes_exactly_the_grasp_replies(tmp_path):
     assert changed == {"/gp/plan_grasp_set"}, out
     grasps = next(r for r in rows if r["service"] == "/gp/plan_grasp_set")
     assert grasps["status"] == "changed" and any("quality" in d for d in grasps["differences"])
+    # `imap view --diff`: the changed reply's grasps beside the recorded ones, one colour each side
+    from test_view import read_rrd, timed
+    rrd = tmp_path / "diff.rrd"
+    view = subprocess.run(["imap", "view", os.path.join(ROOT, "bags", "pick_and_place.mcap"), "--rrd", str(rrd),
+                           "--diff", str(report)], capture_output=True, text=True, timeout=300)
+    assert view.returncode == 0 and "1 changed replies" in view.stdout, view.stdout + view.stderr
+    shown = read_rrd(rrd)
+    root = "/world/diff/002_plan_grasp_set"
+    sides = [timed(shown[f"{root}/{side}/grasps/contacts", False], "Points3D:positions")[1][0]
+             for side in ("recorded", "reissued")]
+    assert len(sides[0]) == len(sides[1]) > 0 and sides[0] != sides[1]           # other grasps
+    assert shown[f"{root}/differences", False]
 
 
 def _older_interface(src, dst, service_type="imap_interfaces/srv/PlanPath_Event"):

@@ -16,6 +16,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+DIGITS = 9      # object path lengths rounded to a nanometre: two placements a float rounding apart
+                # (a pose read back from a poster) keep their tie, broken by the search's own order
+
 
 @dataclass
 class Counts:
@@ -51,6 +54,7 @@ def search(poses: np.ndarray, goal: np.ndarray, grasps: int, valid, radius: floa
     dist = np.linalg.norm(t[:, None] - t[None], axis=2) + radius * np.arccos(np.clip(cos, -1, 1))
     goals = np.flatnonzero(goal)
     h_len = np.linalg.norm(t[:, None] - t[goals][None], axis=2).min(1) * ~goal
+    dist, h_len = np.round(dist, DIGITS), np.round(h_len, DIGITS)   # ties stay ties under float rounding
     counts = Counts(placements=P, grasps=grasps)
     nodes = {}
 

@@ -65,6 +65,8 @@ def parser() -> argparse.ArgumentParser:
     v.add_argument("bag")
     v.add_argument("--rrd", default=None, help="the .rrd to write (default: the bag's path with .rrd)")
     v.add_argument("--spawn", action="store_true", help="also show it in a live rerun viewer")
+    v.add_argument("--diff", default=None, metavar="REPORT",
+                   help="an `imap bag reissue --report` of this bag: its changed replies beside the recorded ones")
 
     d = sub.add_parser("demo", help="pick-and-place end to end, recorded: imap demo --object soup_can")
     d.add_argument("--object", default="soup_can")

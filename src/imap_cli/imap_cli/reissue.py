@@ -5,14 +5,17 @@ The chosen modules are started alone from the graph file (`imap up`, no respawn;
 live ones are used), and every request the run made to them is sent again in recorded order (their
 abort and kill requests aside), each after the posters recorded before it were published again: the
 world the run started from (ObjMod's first /objmod/poses and /objmod/meshes, the robot's first
-/qarm/state) and then as it changed, so that each module reads the inputs it read then. Only the
+/qarm/state) and then as it changed, so that each module reads the inputs it read then. ObjMod,
+when it is chosen, starts from the run's first /objmod/objects (a scene file of it: world_scene). Only the
 last value of each poster before a request is published (reliable, latched, as the modules' inputs
 are), and the request is sent once the modules have acknowledged them. Posters of the chosen modules
 themselves are not published (they write them). Each new reply is compared with the recorded one
 field by field (compare.py) and a table prints, per request: same, changed (which fields, by how
 much), newly failing, newly succeeding, no reply, or not comparable (recorded with another
 definition of its type than the installed one: an older interface). Exit 0 only if every reply is
-the same; 1 otherwise; 2 if the bag or the graph cannot be used.
+the same; 1 otherwise; 2 if the bag or the graph cannot be used. The report (--report, JSON) holds
+each row and the new replies that are not the same (YAML): `imap view BAG --diff REPORT` shows them
+beside the recorded ones.
 
 The planners are random but seeded by the request (gP) and OMPL's generators are seeded once per
 process, so a fresh module answering the same requests in the same order gives the same replies.
@@ -21,6 +24,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -36,7 +40,7 @@ from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message
 
-from genom.msgconv import import_type
+from genom.msgconv import import_type, to_yaml
 
 from .bagfile import installed
 from .compare import differences
@@ -70,6 +74,7 @@ class Run:
     calls: list = field(default_factory=list)
     posters: list = field(default_factory=list)
     skipped_posters: dict = field(default_factory=dict)    # topic -> type: another definition
+    world: object = None                                   # the first /objmod/objects: where it started
 
 
 def _module(topic: str) -> str:
@@ -101,6 +106,10 @@ def recorded(path: str, modules) -> Run:
                         run.calls.append(pending[key])
                     elif event.info.event_type == RESPONSE_SENT and event.response and key in pending:
                         pending.pop(key).reply = event.response[0]
+                elif topic == "/objmod/objects" and run.world is None and same[schema.id]:
+                    run.world = deserialize_message(message.data, import_type(schema.name))
+                    if "objmod" not in modules:
+                        run.posters.append((message.publish_time, topic, schema.name, message.data))
                 elif _module(topic) not in modules and not topic.startswith(IGNORED):
                     if same[schema.id]:
                         run.posters.append((message.publish_time, topic, schema.name, message.data))
@@ -111,6 +120,39 @@ def recorded(path: str, modules) -> Run:
     run.posters.sort(key=lambda p: p[0])
     run.calls.sort(key=lambda c: c.time)
     return run
+
+
+def world_scene(objects, directory: str) -> str:
+    """A scene file (objmod_node.scene_file) of a recorded world (an Objects poster): each object and
+    piece of furniture with its mesh (a PLY file), pose, density and flags, so that ObjMod starts
+    where the run started. Other robots' and the human's bodies (ids with a ':') are left to their
+    own modules."""
+    import trimesh
+    from scipy.spatial.transform import Rotation
+
+    from genom import convert
+
+    scene = {"fixed": [], "objects": []}
+    for m in objects.objects:
+        if ":" in m.id or m.attached:
+            continue
+        v, f = convert.mesh_of(m)
+        path = os.path.join(directory, f"{m.id}.ply")
+        trimesh.Trimesh(v, f, process=False).export(path)
+        pose = convert.pose_matrix(m.pose)
+        volume = abs(float(trimesh.Trimesh(v, f, process=False).volume))
+        entry = {"id": m.id, "source": path, "xyz": pose[:3, 3].tolist(),
+                 "rpy": Rotation.from_matrix(pose[:3, :3]).as_euler("xyz").tolist()}
+        if m.mass > 0 and volume > 0:
+            entry["density"] = m.mass / volume
+        if m.fixed:
+            scene["fixed"].append(dict(entry, support=bool(m.support)))
+        else:
+            scene["objects"].append(entry)
+    path = os.path.join(directory, "world.yaml")
+    with open(path, "w") as out:
+        yaml.safe_dump(scene, out, sort_keys=False)
+    return path
 
 
 class Modules:
@@ -210,7 +252,8 @@ def reissue(run: Run, node, timeout: float, live: set = frozenset(), out=sys.std
         status, diffs = verdict(call, reply)
         rows.append({"index": k + 1, "service": call.service, "status": status, "differences": diffs,
                      "recorded_success": getattr(call.reply, "success", None),
-                     "success": getattr(reply, "success", None), "seconds": round(seconds, 3)})
+                     "success": getattr(reply, "success", None), "seconds": round(seconds, 3),
+                     "reply": to_yaml(reply) if reply is not None and status != "same" else ""})
         print(f"{k + 1:>3}  {call.service:<32} {status:<17} " + "; ".join(diffs[:3]) +
               (f" (+{len(diffs) - 3} more)" if len(diffs) > 3 else ""), file=out, flush=True)
     return rows
@@ -229,12 +272,17 @@ def run(args) -> int:
     for topic, type_name in sorted(recording.skipped_posters.items()):
         print(f"imap bag reissue: {topic} not published again: recorded with another definition of "
               f"{type_name} than the installed one", file=sys.stderr)
-    graph = None
+    graph, params = None, list(args.param or ())
+    workdir = tempfile.mkdtemp(prefix="imap-reissue-")
     try:
+        if "objmod" in modules and recording.world is not None and not any(p.startswith("objmod.scene:=")
+                                                                           for p in params):
+            params.append(f"objmod.scene:={world_scene(recording.world, workdir)}")
         if not args.attach:
-            graph = Modules(args.graph or DEFAULT_GRAPH, modules, args.param or (), args.timeout)
+            graph = Modules(args.graph or DEFAULT_GRAPH, modules, params, args.timeout)
     except (OSError, ValueError, RuntimeError) as e:
         print(f"imap bag reissue: {e}", file=sys.stderr)
+        shutil.rmtree(workdir, ignore_errors=True)
         return 2
     node = cli_node("reissue")
     try:
@@ -255,6 +303,7 @@ def run(args) -> int:
         rclpy.try_shutdown()
         if graph is not None:
             graph.stop()
+        shutil.rmtree(workdir, ignore_errors=True)
     counts = {}
     for r in rows:
         counts[r["status"]] = counts.get(r["status"], 0) + 1

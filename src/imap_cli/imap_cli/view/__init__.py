@@ -1,6 +1,7 @@
-"""`imap view BAG [--rrd OUT] [--spawn]`: a recorded run as a rerun recording (.rrd, headless),
-then with --spawn opened in the rerun viewer when there is a display. convert.py says what is
-shown where."""
+"""`imap view BAG [--rrd OUT] [--spawn] [--diff REPORT]`: a recorded run as a rerun recording (.rrd,
+headless), then with --spawn opened in the rerun viewer when there is a display. convert.py says
+what is shown where; --diff adds the replies a re-issue found changed beside the recorded ones
+(diff.py)."""
 from __future__ import annotations
 
 import os
@@ -10,6 +11,7 @@ import time
 
 import rerun as rr
 
+from . import diff
 from .convert import Converter, read
 
 APP_ID = "imap"
@@ -24,10 +26,13 @@ def run(args) -> int:
         rec.set_log_time_enabled(False)   # the bag's time only
         rec.set_log_tick_enabled(False)
         rec.save(out)
-        Converter(rec).run(messages)
+        converter = Converter(rec)
+        converter.run(messages)
+        if args.diff:
+            print(f"imap view: {diff.log(converter, args.bag, args.diff)} changed replies of {args.diff}")
         rec.flush()
         rec.disconnect()
-    except (OSError, ValueError) as e:
+    except (OSError, ValueError, KeyError) as e:
         print(f"imap view: {e}", file=sys.stderr)
         return 2
     print(f"imap view: {out} ({os.path.getsize(out) / 1e6:.1f} MB, {time.monotonic() - start:.1f} s)")

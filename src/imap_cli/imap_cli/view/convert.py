@@ -91,12 +91,7 @@ class Converter:
         if event.info.event_type == REQUEST and event.request:
             self.mu = event.request[0].friction or DEFAULT_FRICTION
         elif event.info.event_type == REPLY and event.response:
-            reply = event.response[0]
-            chosen = []
-            if reply.success:
-                chosen = (list(reply.grasps) if hasattr(reply, "grasps") else
-                          [reply.first, reply.second] if hasattr(reply, "first") else [reply.grasp])
-            grasps.log(self.rec, root, chosen, self.mu)
+            grasps.log(self.rec, root, grasps.of_reply(event.response[0]), self.mu)
 
     def decomposition(self, event) -> None:
         """A /gp/decompose reply: its components, each its own colour, where the object is (an
@@ -112,10 +107,11 @@ class Converter:
                 self.rec.log(f"world/decomposition/{k}", rr.Mesh3D(vertex_positions=v, triangle_indices=f,
                                                                     albedo_factor=(*PARTS[k % len(PARTS)], 200)))
 
-    def path(self, msg) -> None:
-        """An untimed path: the tool's and the base's line strips (FK of each configuration)."""
+    def path(self, msg, root: str = "world/path", colours=((60, 120, 240), (240, 180, 40))) -> None:
+        """An untimed path: the tool's and the base's line strips (FK of each configuration, the
+        joints it does not move as in the last /qarm/state)."""
         if not msg.points:
-            self.rec.log("world/path", rr.Clear(recursive=True))
+            self.rec.log(root, rr.Clear(recursive=True))
             return
         model = self.robot or robot.for_joints(msg.joint_names)
         idx = joint_state.indices(model, list(msg.joint_names))
@@ -123,8 +119,8 @@ class Converter:
         qs[:, idx] = [p.positions for p in msg.points]
         base = np.c_[qs[:, model.base_idx[:2]], np.full(len(qs), FLOOR)]
         tool = robot.frame_positions(model, qs)
-        self.rec.log("world/path/tool", rr.LineStrips3D([tool], colors=(60, 120, 240)))
-        self.rec.log("world/path/base", rr.LineStrips3D([base], colors=(240, 180, 40)))
+        self.rec.log(f"{root}/tool", rr.LineStrips3D([tool], colors=colours[0]))
+        self.rec.log(f"{root}/base", rr.LineStrips3D([base], colors=colours[1]))
 
     def supervisor(self, msg) -> None:
         """/imap/state: the machine's state, with the last operator called and its flag."""

@@ -35,8 +35,21 @@ def cone_mesh(points, normals, mu: float) -> tuple[np.ndarray, np.ndarray]:
     return vertices, triangles.reshape(-1, 3)
 
 
-def log(rec: rr.RecordingStream, root: str, grasps, mu: float) -> None:
-    """Grasps (imap_interfaces/Grasp) under `root`, replacing what was there; none: cleared."""
+def of_reply(reply) -> list:
+    """The grasps a reply carries: plan_grasp's best, plan_grasp_set's set, plan_double_grasp's two;
+    none if it failed (or carries none)."""
+    if not getattr(reply, "success", False):
+        return []
+    if hasattr(reply, "grasps"):
+        return list(reply.grasps)
+    if hasattr(reply, "first"):
+        return [reply.first, reply.second]
+    return [reply.grasp] if hasattr(reply, "grasp") else []
+
+
+def log(rec: rr.RecordingStream, root: str, grasps, mu: float, colour=None) -> None:
+    """Grasps (imap_interfaces/Grasp) under `root`, replacing what was there; none: cleared.
+    `colour`: one colour for all (a diff's two sides) instead of their qualities'."""
     if not grasps:
         rec.log(root, rr.Clear(recursive=True))
         return
@@ -44,7 +57,7 @@ def log(rec: rr.RecordingStream, root: str, grasps, mu: float) -> None:
     points = np.array([[p.x, p.y, p.z] for g in grasps for p in g.contacts]).reshape(-1, 3)
     normals = np.array([[n.x, n.y, n.z] for g in grasps for n in g.normals]).reshape(-1, 3)
     owner = np.repeat(np.arange(len(grasps)), [len(g.contacts) for g in grasps])
-    colour = colours([g.quality for g in grasps])[owner]
+    colour = colours([g.quality for g in grasps])[owner] if colour is None else np.tile(colour, (len(owner), 1))
     rec.log(f"{root}/frames", rr.Arrows3D(
         origins=np.repeat(frames[:, :3, 3], 3, axis=0),
         vectors=AXIS * frames[:, :3, :3].transpose(0, 2, 1).reshape(-1, 3),
