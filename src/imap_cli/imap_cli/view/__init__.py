@@ -28,7 +28,7 @@ def run(args) -> int:
         rec.save(out)
         converter = Converter(rec)
         converter.run(messages)
-        if args.diff:
+        if getattr(args, "diff", None):
             print(f"imap view: {diff.log(converter, args.bag, args.diff)} changed replies of {args.diff}")
         rec.flush()
         rec.disconnect()
