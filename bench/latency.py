@@ -176,13 +176,14 @@ def profile(srv, service_name, req, posters, repeats=5) -> str:
     service = next(s for s in gp.component.services if s.name == service_name)
     inputs = {"objects": posters.get("/objmod/poses") or posters.get("/objmod/objects"),
               "meshes": posters.get("/objmod/meshes"), "state": posters.get("/qarm/state")}
-    fake = SimpleNamespace(read=inputs.get, write=lambda *a: None, params=SimpleNamespace(qarm="qarm", objmod="objmod"))
+    params = SimpleNamespace(**gp.component.parameters)     # gP's defaults
+    fake = SimpleNamespace(read=inputs.get, write=lambda *a: None, params=params)
     ids = gp.init(fake)
     data = serialize_message(req)
 
     def once():
         a = SimpleNamespace(req=deserialize_message(data, srv.Request), rep=srv.Response(), ids=ids,
-                            read=inputs.get, write=lambda *a: None, local=SimpleNamespace())
+                            read=inputs.get, write=lambda *a: None, local=SimpleNamespace(), params=params)
         non_finite_fields(a.req)
         if service.validate:
             service.validate(a)

@@ -15,6 +15,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from genom import convert
 from gp_node import codels as gp
+from gp_node import node as gp_module
 from imap_interfaces.msg import ObjectModel, Objects
 from imap_interfaces.srv import PlanGrasp, StablePlacements
 from objmod_node import model as objmod_model
@@ -50,7 +51,7 @@ class Activity(SimpleNamespace):
 
     def __init__(self, ids, inputs, req, rep):
         super().__init__(req=req, rep=rep, ids=ids, read=inputs.get, write=lambda *a: None,
-                         local=SimpleNamespace(), params=SimpleNamespace(qarm="qarm", qarm2="qarm2"))
+                         local=SimpleNamespace(), params=SimpleNamespace(**gp_module.component.parameters))
 
 
 def test_gp_reads_the_light_poses_with_each_mesh_by_revision_and_builds_a_model_once():

@@ -9,6 +9,7 @@ import numpy as np
 import trimesh
 
 from gp_node import codels as gp
+from gp_node import node as gp_module
 from gp_node.world import WorldModel
 from imap_core.mesh_check import checked_mesh, defective_edges
 from imap_interfaces.msg import Objects
@@ -48,7 +49,8 @@ def _sg_op(world, objects):
     """gP's SG_op codel on an in-process world model (no graph): a hand-alone grasp set of the box."""
     req = PlanGraspSet.Request(object_id="box", free_hand=True, max_grasps=1000)   # every candidate
     a = SimpleNamespace(req=req, rep=PlanGraspSet.Response(), ids=SimpleNamespace(world=world),
-                        read={"objects": objects, "state": None}.get, write=lambda name, msg: None)
+                        read={"objects": objects, "state": None}.get, write=lambda name, msg: None,
+                        params=SimpleNamespace(**gp_module.component.parameters))   # gP's defaults
     gp.plan_grasp_set(a)
     return a.rep
 
