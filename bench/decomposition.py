@@ -56,9 +56,10 @@ def timed(f, *a):
 
 
 def grasp_parts(robot, obj, parts, collect=20):
-    """Alg. 15's planning on components: largest first until `collect` grasps."""
+    """Alg. 15's planning on components (nonconvex.components: the parts a hand may take, a
+    handle's pieces merged): largest first until `collect` grasps."""
     found = []
-    for part in sorted(parts, key=lambda p: -p.volume):
+    for part in lien_amato.graspable(parts, obj.mesh.volume):
         g, _ = plan(robot, obj, np.eye(4), free_hand=True, collect=collect - len(found), part=obj.part(part))
         found += g
         if len(found) >= collect:

@@ -291,3 +291,15 @@ def test_touching_pieces_are_merged_into_one_component():
     assert whole.is_volume and whole.volume == pytest.approx(sum(p.volume for p in handle), rel=1e-6)
     assert whole.volume == pytest.approx(mug.volume - body.volume, rel=0.02)
     assert alone.volume == pytest.approx(far.volume)
+
+
+def test_the_non_convex_planner_takes_a_pitchers_handle_as_one_component():
+    """Alg. 15's components (nonconvex.components): the YCB pitcher's handle, cut into pieces of
+    0.01-0.3% of its volume by its own curvature, is one closed component, as IGP_op's are."""
+    from gp_node.nonconvex import SMALLEST, components
+
+    pitcher = _ycb_pitcher()
+    parts = components(pitcher, "approximate_convex")
+    small = [p for p in parts if p.volume < SMALLEST * pitcher.volume]
+    assert len(small) == 1 and small[0].is_volume and small[0].extents.max() > 0.12     # the handle, whole
+    assert all(p.volume >= SMALLEST * pitcher.volume for p in parts if p is not small[0])

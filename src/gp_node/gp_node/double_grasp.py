@@ -34,8 +34,6 @@ LEVELS = 2          # inertial-axes decompositions in a row (the thesis' limit o
 CANDIDATES = 10     # grasps planned on each component
 TRIES = 24          # pairs of components tried at most
 PARTS = 12          # approximate convex parts at most (their worst pockets cut first)
-SMALLEST = 0.02     # of the object's volume: smaller parts are left ("small and less interesting"),
-MIN_LENGTH = 0.04   # m: unless, merged with the small parts they touch, they are this long (a handle)
 HAND_WIDTH = {"gripper3": P.GRIPPER3_TIP_SPACING + 2 * P.GRIPPER3_TIP_RADIUS,   # m of the object a
               "barrett": 2 * P.BH_PALM_RADIUS,                                   # hand's fingers cover
               "human_hand": 2 * (FINGERS[1][1][1] + FINGER_RADIUS)}              # (index and middle)
@@ -81,10 +79,7 @@ def component_pairs(mesh, levels: int = LEVELS, threshold: float = 0.05):
     """Alg. 16's decompositions: the approximate convex parts of `mesh` two by two (largest
     first), then the three inertial-axes pairs of each part (or of `mesh`, convex), then those of
     each half, `levels` deep."""
-    parts = lien_amato.decompose(mesh, threshold, max_parts=PARTS)[0]
-    small = [p for p in parts if p.volume < SMALLEST * mesh.volume]
-    parts = [p for p in parts if p.volume >= SMALLEST * mesh.volume] + \
-        [g for g in lien_amato.merged(small) if g.extents.max() >= MIN_LENGTH]
+    parts = lien_amato.graspable(lien_amato.decompose(mesh, threshold, max_parts=PARTS)[0], mesh.volume)
     if len(parts) > 1:
         yield from itertools.combinations(parts, 2)
     level = parts if len(parts) > 1 else [mesh]

@@ -40,6 +40,8 @@ CHIP = 0.5             # a cut leaving less than CHIP x area^1.5 on one side onl
 AROUND = trimesh.creation.icosphere(1).vertices   # 42 directions to find the nearest wall
 HOLE_SAMPLES = 400      # hull points over a hole at most (each casts the 42)
 MIN_PIECE = 1e-4        # of the object's volume: pieces below this are cut-offs, dropped
+SMALLEST = 0.02         # of the object's volume: smaller parts are not components (graspable)...
+MIN_LENGTH = 0.04       # m: ...unless, merged with the small parts they touch, they are this long
 
 
 def pocket_points(mesh: trimesh.Trimesh, samples: int = SAMPLES, seed: int = 0, outside: bool = False,
@@ -238,6 +240,16 @@ def merged(parts: list[trimesh.Trimesh]) -> list[trimesh.Trimesh]:
         out.append(members[0] if len(members) == 1 else _trimesh(manifold3d.Manifold.batch_boolean(
             [_manifold(m) for m in members], manifold3d.OpType.Add)))
     return sorted(out, key=lambda p: -p.volume)
+
+
+def graspable(parts: list[trimesh.Trimesh], volume: float, smallest: float = SMALLEST,
+              min_length: float = MIN_LENGTH) -> list[trimesh.Trimesh]:
+    """The components a hand may take, largest first: the parts of at least `smallest` of the
+    object's `volume` ("small and less interesting" below, thesis 4.5), and the smaller ones that
+    touch merged (merged) when that is `min_length` long (m): a handle cut up by its own curvature."""
+    small = [p for p in parts if p.volume < smallest * volume]
+    big = [p for p in parts if p.volume >= smallest * volume]
+    return sorted(big + [g for g in merged(small) if g.extents.max() >= min_length], key=lambda p: -p.volume)
 
 
 def decompose(mesh: trimesh.Trimesh, threshold: float = 0.05, max_parts: int = MAX_PARTS,

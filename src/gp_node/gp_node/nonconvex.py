@@ -14,23 +14,26 @@ from __future__ import annotations
 
 import time
 
-from . import decomposition
+from . import decomposition, lien_amato
 from .planner import plan
 
 METHODS = ("inertial_axes", "approximate_convex", "coacd")
 LEVELS = {"inertial_axes": 3, "approximate_convex": 1, "coacd": 1}
-SMALLEST = 0.02   # of the object's volume: smaller components are left ("small and less interesting")
+SMALLEST = lien_amato.SMALLEST   # of the object's volume: smaller components are left ("small and less interesting")
 
 
-def components(mesh, method: str, threshold: float = 0.05) -> list:
-    """One decomposition step of `mesh`, largest component first."""
+def components(mesh, method: str, threshold: float = 0.05, volume: float | None = None) -> list:
+    """One decomposition step of `mesh`, largest component first, those under SMALLEST of the
+    object's `volume` (default: the mesh's) left out; an approximate convex decomposition's small
+    parts that touch merged first (lien_amato.graspable: a mug's or a pitcher's handle, whole)."""
+    volume = mesh.volume if volume is None else volume
     if method == "inertial_axes":
         parts = list(decomposition.inertial_axes_pairs(mesh)[0])
     elif method == "coacd":
         parts = decomposition.coacd_parts(mesh, threshold)
     else:
-        parts = decomposition.approximate_convex(mesh, threshold)[0]
-    return sorted(parts, key=lambda p: -p.volume)
+        return lien_amato.graspable(decomposition.approximate_convex(mesh, threshold)[0], volume, SMALLEST)
+    return sorted([p for p in parts if p.volume >= SMALLEST * volume], key=lambda p: -p.volume)
 
 
 def plan_by_parts(robot, obj, pose, obstacles=(), *, method: str = "", threshold: float = 0.05,
@@ -42,13 +45,13 @@ def plan_by_parts(robot, obj, pose, obstacles=(), *, method: str = "", threshold
     tried = 0
     if grasps or not method:
         return grasps, counts, tried
-    level, floor = [obj.mesh], SMALLEST * obj.inertia.volume
+    level = [obj.mesh]
     for _ in range(LEVELS[method]):
         found, undecided = [], []
         for mesh in level:
-            for part in components(mesh, method, threshold):
+            for part in components(mesh, method, threshold, obj.inertia.volume):
                 left = time_budget - (time.perf_counter() - t0) if time_budget else 0.0
-                if part.volume < floor or len(found) >= collect or (time_budget and left <= 0):
+                if len(found) >= collect or (time_budget and left <= 0):
                     continue
                 g, c = plan(robot, obj, pose, obstacles, collect=collect - len(found), time_budget=left,
                             part=obj.part(part), **kw)
