@@ -91,6 +91,23 @@ def test_a_request_mesh_is_checked_and_built_once():
     assert a is b and world.builds == 1
 
 
+def test_a_mesh_too_large_for_its_mass_properties_is_bad_input():
+    """Finite vertices 5e148 m out (a fuzzed request): their volume integrals overflow (an infinite
+    inertia, whose eigenvalues do not converge). Refused by name, before any integral; a 1 km mesh
+    is still a mesh."""
+    import pytest
+
+    from imap_core.mesh_check import MAX_COORDINATE, MeshError
+
+    tet = np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]])
+    corners = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    with pytest.raises(MeshError) as e:
+        checked_mesh(5e148 * corners, tet)
+    assert e.value.name == "genom::bad_input" and "beyond" in e.value.detail
+    mesh, _ = checked_mesh(MAX_COORDINATE * corners, tet)
+    assert mesh.volume > 0
+
+
 def test_every_edge_without_two_triangles_is_counted_defective():
     a = trimesh.creation.box((1, 1, 1))
     b = a.copy()

@@ -15,6 +15,7 @@ from .errors import NamedError
 
 MAX_DEFECTS = 1e-3  # fraction of edges that may stay open (a few seams of a scanned mesh)
 MIN_DEFECTS = 12    # ... or this many, whatever the mesh size
+MAX_COORDINATE = 1e3  # m from its frame: any object or piece of furniture (the volume integrals stay finite)
 
 
 class MeshError(NamedError):
@@ -30,6 +31,9 @@ def checked_mesh(vertices, faces) -> tuple[trimesh.Trimesh, str]:
         raise MeshError("genom::bad_input", f"empty mesh ({len(v)} vertices, {len(f)} triangles)")
     if not np.all(np.isfinite(v)):
         raise MeshError("genom::bad_input", "mesh vertices hold NaN or infinity")
+    if np.abs(v).max() > MAX_COORDINATE:   # finite, but their volume integrals overflow (inf, then LinAlgError)
+        raise MeshError("genom::bad_input", f"mesh vertices beyond {MAX_COORDINATE:g} m of its frame "
+                        f"({np.abs(v).max():.3g} m)")
     if f.min() < 0 or f.max() >= len(v):
         raise MeshError("genom::bad_input", f"triangles index vertices outside 0..{len(v) - 1}")
     mesh = trimesh.Trimesh(v, f, process=True)   # not validate: dropping degenerate triangles opens a closed mesh
