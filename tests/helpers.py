@@ -2,8 +2,6 @@
 from __future__ import annotations
 
 import os
-import signal
-import subprocess
 import threading
 import time
 
@@ -12,6 +10,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from genom.module import POSTER_QOS as LATCHED   # the posters' QoS, as the kit declares it
+from imap_cli.running import Running
 
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -43,53 +42,14 @@ def scene_graph(scene: str, *extra: str, timeout: float = 300.0) -> "Graph":
                  f"objmod.scene:={scene}", *extra, timeout=timeout)
 
 
-class Graph:
-    """`imap up GRAPH` in its own process group; ready when it prints 'ready'."""
+class Graph(Running):
+    """`imap up GRAPH` in its own process group (imap_cli.running); ready when it prints 'ready'."""
 
     def __init__(self, graph_file: str, *extra: str, timeout: float = 60.0, prefix=(), env=None,
                  grace: float = 10.0):
         """`prefix`: a command to run `imap up` under (e.g. `ip netns exec NS`); `env`: its environment
         (None: this one's); `grace`: seconds between SIGINT and SIGKILL at the end."""
-        self.cmd = [*prefix, "imap", "up", graph_file, *extra]
-        self.timeout, self.env, self.grace = timeout, env, grace
-        self.proc: subprocess.Popen | None = None
-        self.lines: list[str] = []
-
-    def __enter__(self):
-        self.proc = subprocess.Popen(self.cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                     text=True, start_new_session=True, env=self.env)
-        ready = threading.Event()
-
-        def read():
-            for line in self.proc.stdout:
-                self.lines.append(line)
-                if "ready" in line and "not ready" not in line:
-                    ready.set()
-        threading.Thread(target=read, daemon=True).start()
-        deadline = time.monotonic() + self.timeout
-        while not ready.wait(0.05):
-            if self.proc.poll() is not None or time.monotonic() > deadline:
-                self.stop()
-                raise RuntimeError("graph did not come up:\n" + "".join(self.lines))
-        return self
-
-    def stop(self, grace: float | None = None) -> int:
-        grace = self.grace if grace is None else grace
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout=grace)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait()
-        return self.proc.returncode
-
-    def __exit__(self, *exc):
-        self.stop()
-        try:  # nothing the graph started may outlive it
-            os.killpg(self.proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
+        super().__init__([*prefix, "imap", "up", graph_file, *extra], timeout, env, grace)
 
 
 class ClientNode:

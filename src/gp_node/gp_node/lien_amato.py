@@ -25,6 +25,7 @@ import itertools
 import manifold3d
 import numpy as np
 import trimesh
+from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from .raycast import Caster
@@ -58,12 +59,12 @@ def pocket_points(mesh: trimesh.Trimesh, samples: int = SAMPLES, seed: int = 0, 
     eps = 1e-4 * float(mesh.scale)                    # start outside, beyond float32 rounding
     caster = Caster(mesh) if caster is None else caster
     hit, pocket, _, depth = caster.first(points - eps * inward, inward)
-    far = np.flatnonzero(~hit)      # through a hole: midway across the hull, or nearer a wall
-    if len(far) > HOLE_SAMPLES:     # (HOLE_SAMPLES of them, evenly drawn: the others left out)
-        keep = np.sort(np.concatenate([np.flatnonzero(hit), np.random.default_rng(seed).choice(far, HOLE_SAMPLES, False)]))
+    holes = np.flatnonzero(~hit)
+    if len(holes) > HOLE_SAMPLES:   # (HOLE_SAMPLES of them, evenly drawn: the others left out)
+        keep = np.sort(np.concatenate([np.flatnonzero(hit), np.random.default_rng(seed).choice(holes, HOLE_SAMPLES, False)]))
         points, inward, hit, pocket, depth = points[keep], inward[keep], hit[keep], pocket[keep], depth[keep]
     depth = depth - eps
-    far = ~hit
+    far = ~hit                      # through a hole: midway across the hull, or nearer a wall
     if far.any():
         _, _, _, across = Caster(hull).first(points[far] + eps * inward[far], inward[far])
         mid = points[far] + np.where(np.isfinite(across), across / 2, 0.0)[:, None] * inward[far]
@@ -127,8 +128,7 @@ def _nearest_seen(caster, origins, mids, outward, k: int = SEEN) -> np.ndarray:
     """(P,) for each point of `origins` the nearest of its `k` nearest notches (midpoints `mids`,
     facets' normal sums `outward`) reached by a straight path that meets no facet; -1 if none is."""
     k = min(k, len(mids))
-    dist, idx = cKDTree(mids).query(origins, k=k)
-    dist, idx = dist.reshape(len(origins), k), idx.reshape(len(origins), k)
+    idx = cKDTree(mids).query(origins, k=k)[1].reshape(len(origins), k)
     eps = 1e-3 * float(caster.mesh.scale)
     ends = mids[idx] + eps * outward[idx] / np.linalg.norm(outward[idx], axis=-1, keepdims=True)
     seg = ends - origins[:, None]
@@ -223,20 +223,15 @@ def merged(parts: list[trimesh.Trimesh]) -> list[trimesh.Trimesh]:
         return list(parts)
     tol = 1e-6 * max(float(p.scale) for p in parts)
     trees = [cKDTree(p.vertices) for p in parts]
-    group = list(range(len(parts)))                      # union-find over touching parts
-
-    def root(i):
-        while group[i] != i:
-            group[i] = group[group[i]]
-            i = group[i]
-        return i
+    touch = np.zeros((len(parts), len(parts)), bool)
     for i, j in itertools.combinations(range(len(parts)), 2):
-        if np.all(parts[i].bounds[0] <= parts[j].bounds[1] + tol) and \
-                np.all(parts[j].bounds[0] <= parts[i].bounds[1] + tol) and trees[i].query(parts[j].vertices, distance_upper_bound=tol)[0].min() <= tol:
-            group[root(i)] = root(j)
+        touch[i, j] = np.all(parts[i].bounds[0] <= parts[j].bounds[1] + tol) and \
+            np.all(parts[j].bounds[0] <= parts[i].bounds[1] + tol) and \
+            trees[i].query(parts[j].vertices, distance_upper_bound=tol)[0].min() <= tol
+    _, group = connected_components(touch, directed=False)
     out = []
-    for r in {root(i) for i in range(len(parts))}:
-        members = [parts[i] for i in range(len(parts)) if root(i) == r]
+    for g in np.unique(group):
+        members = [p for p, k in zip(parts, group) if k == g]
         out.append(members[0] if len(members) == 1 else _trimesh(manifold3d.Manifold.batch_boolean(
             [_manifold(m) for m in members], manifold3d.OpType.Add)))
     return sorted(out, key=lambda p: -p.volume)

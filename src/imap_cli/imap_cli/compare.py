@@ -54,8 +54,7 @@ def differences(old, new, field: str = "") -> list[str]:
     if kind == "sequence":
         if len(old) != len(new):
             return [f"{field}: {len(old)} -> {len(new)} elements"]
-        numbers = _numbers(old) and _numbers(new)
-        if numbers:
+        if _numbers(old) and _numbers(new):
             return _floats(np.asarray(old, float), np.asarray(new, float), field)
         out = []
         for k, (a, b) in enumerate(zip(old, new)):

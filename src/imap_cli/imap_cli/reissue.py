@@ -25,10 +25,8 @@ from __future__ import annotations
 import json
 import os
 import shutil
-import subprocess
 import sys
 import tempfile
-import threading
 import time
 from dataclasses import dataclass, field
 
@@ -45,6 +43,7 @@ from genom.msgconv import import_type, to_yaml
 from .bagfile import installed
 from .compare import differences
 from .graph import cli_node, spin_until
+from .running import Running
 from .up import DEFAULT_GRAPH, load_graph, override
 
 EVENT = "/_service_event"
@@ -136,11 +135,11 @@ def world_scene(objects, directory: str) -> str:
     for m in objects.objects:
         if ":" in m.id or m.attached:
             continue
-        v, f = convert.mesh_of(m)
+        mesh = trimesh.Trimesh(*convert.mesh_of(m), process=False)
         path = os.path.join(directory, f"{m.id}.ply")
-        trimesh.Trimesh(v, f, process=False).export(path)
+        mesh.export(path)
         pose = convert.pose_matrix(m.pose)
-        volume = abs(float(trimesh.Trimesh(v, f, process=False).volume))
+        volume = abs(float(mesh.volume))
         entry = {"id": m.id, "source": path, "xyz": pose[:3, 3].tolist(),
                  "rpy": Rotation.from_matrix(pose[:3, :3]).as_euler("xyz").tolist()}
         if m.mass > 0 and volume > 0:
@@ -168,35 +167,15 @@ class Modules:
         self.file = tempfile.NamedTemporaryFile("w", suffix=".yaml", prefix="imap-reissue-", delete=False)
         yaml.safe_dump({"modules": mods}, self.file)
         self.file.close()
-        self.proc = subprocess.Popen(["imap", "up", self.file.name, "--timeout", str(timeout)],
-                                     stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                     start_new_session=True)
-        self.lines, ready = [], threading.Event()
-
-        def read():
-            for line in self.proc.stdout:
-                self.lines.append(line)
-                if "ready" in line and "not ready" not in line:
-                    ready.set()
-        threading.Thread(target=read, daemon=True).start()
-        deadline = time.monotonic() + timeout
-        while not ready.wait(0.05):
-            if self.proc.poll() is not None or time.monotonic() > deadline:
-                self.stop()
-                raise RuntimeError("the modules did not come up:\n" + "".join(self.lines))
+        self.up = Running(["imap", "up", self.file.name, "--timeout", str(timeout)], timeout, grace=15.0)
+        try:
+            self.up.start()
+        except RuntimeError:
+            os.unlink(self.file.name)
+            raise
 
     def stop(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.send_signal(subprocess.signal.SIGINT)
-            try:
-                self.proc.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, subprocess.signal.SIGKILL)
-                self.proc.wait()
-        try:
-            os.killpg(self.proc.pid, subprocess.signal.SIGKILL)   # nothing it started outlives it
-        except ProcessLookupError:
-            pass
+        self.up.close()
         os.unlink(self.file.name)
 
 
