@@ -6,4 +6,5 @@ modules:
   gp: {package: gp_node, executable: gp_node, component: "gp_node.node:component"}
   objmod: {package: objmod_node, executable: objmod_node, component: "objmod_node.node:component",
            parameters: {scene: scenes/kitchen.yaml}}
+  camera: {package: camera_node, executable: camera_node, component: "camera_node.node:component"}
   imap: {package: imap_node, executable: imap_node, component: "imap_node.node:component"}

@@ -192,7 +192,7 @@ def test_a_contact_near_a_facet_border_is_penalised():
 def test_robust_quality_is_seeded_and_lower_near_an_edge():
     """The expected L1 under perturbations (robust_quality): a contact 1 mm from a box's edge may
     slide off its face, so the grasp keeps less of its plain L1 than the same grasp moved inwards."""
-    from gp_node.raycast import Caster
+    from imap_core.raycast import Caster
     from gp_node.robust_quality import robust_l1
 
     box = trimesh.creation.box((0.04, 0.04, 0.04))

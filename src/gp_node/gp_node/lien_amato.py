@@ -28,7 +28,7 @@ import trimesh
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from .raycast import Caster
+from imap_core.raycast import Caster
 
 SAMPLES = 3000          # points sampled on the hull per part (plus its facet centres)
 FAN = 12                # planes about the notch edge, besides its two facets' planes

@@ -36,7 +36,7 @@ from .motions import APPROACH, LIFT
 from .obstacles import placed
 from .linf_batch import linf_qualities
 from .quality import facet_penalty
-from .raycast import Caster
+from imap_core.raycast import Caster
 from .reach import HandChecker, arm_frames, base_placements, clear_bases, reach
 from .robust_quality import robust_l1
 

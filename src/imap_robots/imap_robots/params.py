@@ -68,3 +68,7 @@ BH_LINK_WIDTH = 0.022
 BH_TOOL_Z = BH_PALM_HEIGHT + 0.06
 
 END_EFFECTORS = ("gripper3", "barrett")
+
+# The wrist depth camera (camera_node, thesis 5.2.3): its optical frame in the flange frame (xyz, rpy),
+# beside the palm (its half-width 40 mm, the Barrett palm's radius 45 mm), looking along the approach.
+CAMERA_MOUNT = ((0.0, 0.07, 0.03), (0.0, 0.0, 0.0))

@@ -170,12 +170,18 @@ def barrett(parent="flange") -> list[str]:
     return out
 
 
+def camera(parent="flange") -> list[str]:
+    """The wrist depth camera's optical frame (z along the tool's approach, x right, y down), beside
+    the palm on the flange (a frame only: its small body is not a collision geometry)."""
+    return [_link("camera"), _joint("camera_joint", "fixed", parent, "camera", _origin(*P.CAMERA_MOUNT))]
+
+
 def robot_urdf(end_effector: str = "gripper3") -> str:
     """The whole robot: Neobotix-class base + PA10-6C + `gripper3` or `barrett`."""
     hands = {"gripper3": gripper3, "barrett": barrett}
     if end_effector not in hands:
         raise ValueError(f"unknown end effector {end_effector!r} (one of {sorted(hands)})")
-    parts = base() + arm() + hands[end_effector]()
+    parts = base() + arm() + hands[end_effector]() + camera()
     return f'<?xml version="1.0"?><robot name="jido_{end_effector}">{"".join(parts)}</robot>'
 
 

@@ -111,3 +111,30 @@ def check_extent(source: str, vertices: np.ndarray) -> None:
     """Finite coordinates within MAX_EXTENT of the object frame (after scaling)."""
     if len(vertices) and not np.all(np.abs(vertices) <= MAX_EXTENT):   # False for NaN too
         raise bad(f"{source!r}: vertices must be finite and within {MAX_EXTENT:g} m of the object frame")
+
+
+# model_from_views (from_views.py): the region and its volume
+MAX_REGION = 2.0                   # m, a side of the region's box
+VOXEL_RANGE = (0.001, 0.05)        # m
+MAX_VOXELS = 16_000_000            # of the fusion volume (~0.4 GB of float arrays at most)
+MAX_VIEWS = 64
+
+
+def check_views_request(r) -> None:
+    """Bounds of /objmod/model_from_views before any motion: a hostile region or voxel cannot make
+    the activity allocate without bound or take forever."""
+    check_id(r.id)
+    check_text("support", r.support)
+    check_position([r.point.x, r.point.y, r.point.z], "point")
+    size = np.array([r.size.x, r.size.y, r.size.z], float)
+    if not np.all(np.isfinite(size)) or np.any(size < 0) or np.any(size > MAX_REGION):
+        raise bad(f"size {size.tolist()} must be finite, in [0, {MAX_REGION:g}] m (0: the default)")
+    if not (r.voxel == 0 or VOXEL_RANGE[0] <= r.voxel <= VOXEL_RANGE[1]):
+        raise bad(f"voxel {r.voxel} must be 0 (chosen from the region) or in [{VOXEL_RANGE[0]:g}, {VOXEL_RANGE[1]:g}] m")
+    if r.voxel and np.prod(np.ceil(np.where(size > 0, size, 0.3) / r.voxel)) > MAX_VOXELS:
+        raise bad(f"a {size.tolist()} m region at {r.voxel:g} m voxels is over {MAX_VOXELS} voxels")
+    if not (0 <= r.coverage <= 1):
+        raise bad(f"coverage {r.coverage} must be in [0, 1] (0: the default)")
+    if r.views > MAX_VIEWS or r.max_views > MAX_VIEWS:
+        raise bad(f"views {r.views} and max_views {r.max_views} must be at most {MAX_VIEWS}")
+    check_scale_density(1.0, r.density)

@@ -19,14 +19,16 @@ from types import SimpleNamespace
 
 import numpy as np
 from geometry_msgs.msg import PoseStamped
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import CameraInfo, JointState
 
-from genom import BadInput, Component, Control, GenomError, Input, Poster, Task
-from imap_interfaces.msg import Objects
-from imap_interfaces.srv import Attach, Detach, LoadObject, LoadScene, SetObjectPose
+from genom import ETHER, Activity, BadInput, Client, Component, Control, GenomError, Input, Poster, Task
+from imap_interfaces.msg import ObjectModel, Objects
+from imap_interfaces.srv import (Attach, Capture, Detach, LoadObject, LoadScene, ModelFromViews, PlanPath,
+                                 SetObjectPose, TrackPath)
 from genom import convert
 from imap_robots import load
 
+from . import from_views
 from . import limits as L
 from . import mesh_source, model, scene_file
 from .errors import ObjmodError
@@ -50,20 +52,35 @@ def _scene_models(path: str, limits: L.Limits):
                    for p in scene.objects]
 
 
+def publish_unseen(c) -> None:
+    """/objmod/unseen: the simulated world's objects nobody has modelled (a scene's `unseen`), meshes
+    as flat arrays in their object frames: what the camera sees besides the world model."""
+    with c.ids.lock:
+        parts = list(c.ids.unseen)
+    msg = Objects(objects=[ObjectModel(id=p.id, source=p.source, pose=convert.pose_msg(p.pose))
+                           for p in parts])
+    for out, p in zip(msg.objects, parts):
+        out.vertices, out.triangles = convert.flat_mesh(p.vertices, p.faces)
+    msg.header.stamp, msg.header.frame_id = c.module.node.get_clock().now().to_msg(), "world"
+    c.write("unseen", msg)
+
+
 def init(m):
     ids = SimpleNamespace(world=World(), cache=MessageCache(), lock=threading.Lock(), writing=threading.Lock(),
                           robots={m.params.qarm: (load(m.params.end_effector), "state"),
                                   m.params.qarm2: (load(m.params.end_effector2), "state2")}, last_states={},
                           limits=L.Limits(int(m.params.max_faces), int(m.params.max_file_bytes)),
-                          mesh_keys=None, objects_stale=False)
+                          mesh_keys=None, objects_stale=False, unseen=[])
     if m.params.scene:
         try:
-            _, models = _scene_models(m.params.scene, ids.limits)
+            scene, models = _scene_models(m.params.scene, ids.limits)
         except ObjmodError as e:
             raise RuntimeError(f"objmod: cannot load scene {m.params.scene!r}: {e}") from None
         ids.world.replace(models)
+        ids.unseen = list(scene.unseen)
     m.ids = ids
     publish(m)
+    publish_unseen(m)
     return ids
 
 
@@ -183,6 +200,22 @@ def check_detach(c):
 
 
 @limited
+def check_model_from_views(c):
+    L.check_views_request(c.req)
+    with c.ids.lock:
+        _not_furniture(c.ids.world, c.req.id, "replaced")
+        c.ids.world._not_attached(c.req.id, "replacing it")
+
+
+def views_published(a):
+    """The last codel of model_from_views: the posters, with the new model and without the unseen
+    objects it now models."""
+    publish(a)
+    publish_unseen(a)
+    return ETHER
+
+
+@limited
 def check_load_scene(c):
     L.check_text("path", c.req.path)
 
@@ -211,16 +244,20 @@ def load_object(c):
 
 
 def load_scene(c):
+    unseen = []
     if c.req.path:
         scene, models = _scene_models(c.req.path, c.ids.limits)
         names, positions = scene.robot_start.joints()
         c.rep.robot_start = JointState(name=names, position=positions)
+        unseen = list(scene.unseen)
     else:
         models = []   # an empty path: an empty world
     with c.ids.lock:
         c.ids.world.replace(models)
+        c.ids.unseen = unseen
     c.rep.ids = [x.id for x in models]
     publish(c)
+    publish_unseen(c)
 
 
 def set_object_pose(c):
@@ -256,13 +293,20 @@ component = Component(
     parameters={"scene": "", "end_effector": "gripper3", "qarm": "qarm", "follow_period": 0.1,
                 "end_effector2": "gripper3", "qarm2": "qarm2",   # a second robot (hand-over)
                 "human": "human",                                 # the human receiver's module
+                "camera": "camera", "gp": "gp", "xarm": "xarm",   # model_from_views' modules
+                "view_radius": from_views.RADIUS,                 # m, the NBV semi-sphere's radius
                 "max_faces": L.Limits.max_faces, "max_file_bytes": L.Limits.max_file_bytes},
     init=init,
     inputs=[Input("state", "/{qarm}/state", JointState, at_start=True),
             Input("state2", "/{qarm2}/state", JointState, at_start=True),
-            Input("hand", "/{human}/hand", PoseStamped, at_start=True)],
-    posters=[Poster("objects", Objects), Poster("meshes", Objects), Poster("poses", Objects)],
-    tasks=[Task("follow", period=0.1, permanent=follow, period_parameter="follow_period")],
+            Input("hand", "/{human}/hand", PoseStamped, at_start=True),
+            Input("camera_info", "/{camera}/info", CameraInfo, at_start=True)],
+    clients=[Client("plan_path", PlanPath, "/{gp}/plan_path"), Client("track_path", TrackPath, "/{xarm}/track_path"),
+             Client("capture", Capture, "/{camera}/capture")],
+    posters=[Poster("objects", Objects), Poster("meshes", Objects), Poster("poses", Objects),
+             Poster("unseen", Objects)],
+    tasks=[Task("follow", period=0.1, permanent=follow, period_parameter="follow_period"),
+           Task("views", period=0.05)],
     services=[
         Control("load_object", LoadObject, load_object, validate=check_load_object,
                 throws=MESH_ERRORS + ["fixed", "attached"]),
@@ -273,6 +317,13 @@ component = Component(
         Control("attach", Attach, attach, validate=check_id,
                 throws=["unknown_object", "fixed", "attached", "no_robot_state"]),
         Control("detach", Detach, detach, validate=check_detach, throws=["unknown_object", "not_attached"]),
+        Activity("model_from_views", ModelFromViews, task="views", interrupts=["model_from_views"],
+                 validate=check_model_from_views,
+                 throws=["no_robot_state", "no_camera", "unreachable_views", "no_object_seen", "execution_failed",
+                         "capture_failed", "fixed", "attached"] + MESH_ERRORS,
+                 codels={"start": from_views.start, "choose": from_views.choose, "plan": from_views.plan,
+                         "move": from_views.move, "capture": from_views.capture, "surface": from_views.finish,
+                         "publish": views_published}),
     ],
 )
 

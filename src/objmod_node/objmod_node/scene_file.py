@@ -19,6 +19,11 @@ location of the object and robots"), as YAML. No ROS here: gP's benchmarks and t
       - id: cube
         box: [0.06, 0.06, 0.06]
         xyz: [1.0, 0.0, 0.75]    # or a free pose: xyz + rpy
+    unseen:                      # objects of the simulated world that nobody has modelled: only the
+      - id: can                  #   camera sees them (ObjMod's /objmod/unseen poster), until
+        source: ycb:005_tomato_soup_can   # /objmod/model_from_views builds their model
+        on: table
+        xy: [0.1, 0.0]
 
 Every mesh is loaded (YCB objects, files) so that resting heights are exact; the meshes are as
 read (ObjMod checks them and computes their mass properties when it loads the scene). Ids, sizes,
@@ -86,6 +91,7 @@ class Scene:
     robot_start: RobotStart = RobotStart()
     robots: dict = field(default_factory=dict)   # more robots: {instance: RobotStart} (agents.py)
     human: tuple | None = None                   # a human's (x, y, theta)
+    unseen: list[Part] = field(default_factory=list)   # in the world, not in the world model (the camera's truth)
 
     def start_of(self, instance: str, first: str = "qarm") -> RobotStart:
         """The start of robot `instance` (the first robot's is `robot`)."""
@@ -139,23 +145,25 @@ def load(path: str, limits: L.Limits = L.Limits()) -> Scene:
             doc = yaml.load(f, Loader=_Yaml12Bools) or {}
     except (OSError, yaml.YAMLError) as e:
         raise ObjmodError("objmod::unreadable_scene", f"{path}: {e}") from None
-    if not isinstance(doc, dict) or set(doc) - {"robot", "robots", "human", "fixed", "objects"}:
-        raise bad(path, "a scene is a mapping of robot, robots, human, fixed, objects")
+    if not isinstance(doc, dict) or set(doc) - {"robot", "robots", "human", "fixed", "objects", "unseen"}:
+        raise bad(path, "a scene is a mapping of robot, robots, human, fixed, objects, unseen")
     base_dir = os.path.dirname(os.path.abspath(path))
-    entries = {k: doc.get(k) or [] for k in ("fixed", "objects")}
+    entries = {k: doc.get(k) or [] for k in ("fixed", "objects", "unseen")}
     if not all(isinstance(v, list) for v in entries.values()) or sum(map(len, entries.values())) > MAX_PARTS:
         raise bad(path, f"fixed and objects are lists of at most {MAX_PARTS} entries in all")
     fixed = [_part(e, base_dir, f"{path}: fixed[{i}]", True, {}, limits) for i, e in enumerate(entries["fixed"])]
     supports = {p.id: p for p in fixed if p.support}
     movable = [_part(e, base_dir, f"{path}: objects[{i}]", False, supports, limits)
                for i, e in enumerate(entries["objects"])]
+    unseen = [_part(e, base_dir, f"{path}: unseen[{i}]", False, supports, limits)
+              for i, e in enumerate(entries["unseen"])]
     parts = fixed + movable
-    ids = [p.id for p in parts]
+    ids = [p.id for p in parts + unseen]
     dup = sorted({i for i in ids if ids.count(i) > 1})
     if dup:
         raise bad(path, f"ids used twice: {dup}")
     return Scene(path=os.path.abspath(path), objects=parts, robot_start=_robot(doc.get("robot"), path),
-                 robots=agents.robots(doc, path, _robot), human=agents.human(doc, path, _numbers))
+                 robots=agents.robots(doc, path, _robot), human=agents.human(doc, path, _numbers), unseen=unseen)
 
 
 def to_obstacles(scene: Scene) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray]]:
