@@ -10,6 +10,7 @@
     /gp/path                          world/path/{tool,base}  the planned path as line strips
     /imap/state                       imap/state              the supervisor's states (text log)
     /human/pose, /human/hand          world/human/<part>      the human receiver, its hand (human.py)
+    /camera/*, /objmod/unseen         world/camera, world/unseen  captures, their cloud, unseen objects (camera.py)
 """
 from __future__ import annotations
 
@@ -21,7 +22,7 @@ from genom import convert
 from imap_robots import joint_state
 
 from .. import bagfile
-from . import grasps, human, robot
+from . import camera, grasps, human, robot
 from .objects import Objects
 
 TIMELINE = "bag_time"
@@ -30,7 +31,7 @@ REQUEST, REPLY = 1, 2         # service_msgs/ServiceEventInfo: REQUEST_RECEIVED,
 FLOOR = 0.01                  # m: the base's path just above the floor
 TOPICS = ("/objmod/objects", "/objmod/poses", "/objmod/meshes", "/qarm/state", "/gp/grasp", "/gp/plan_grasp/_service_event",
           "/gp/plan_grasp_set/_service_event", "/gp/plan_double_grasp/_service_event",
-          "/gp/decompose/_service_event", "/gp/path", "/imap/state", "/human/pose", "/human/hand")
+          "/gp/decompose/_service_event", "/gp/path", "/imap/state", "/human/pose", "/human/hand", *camera.TOPICS)
 PARTS = np.array([[70, 160, 230], [240, 150, 60], [120, 200, 90], [200, 90, 200], [230, 210, 70], [90, 210, 210]])
 
 
@@ -49,13 +50,14 @@ class Converter:
     def __init__(self, rec: rr.RecordingStream):
         self.rec = rec
         self.objects = Objects(rec)
+        self.camera = camera.Camera(rec, lambda: self.now, TIMELINE, self.objects.root)
         self.robot, self.now = None, 0
         self.times, self.qs = [], []    # every /qarm/state: log time, full configuration
         self.mu = DEFAULT_FRICTION       # of the last grasp request
         self.decomposing = ""            # the object of the last decompose request
         self.handlers = {
-            "/objmod/objects": lambda m: self.objects.log(m, self.now),
-            "/objmod/poses": lambda m: self.objects.log(m, self.now, light=True),
+            "/objmod/objects": lambda m: (self.objects.log(m, self.now), self.camera.label(m)),
+            "/objmod/poses": lambda m: (self.objects.log(m, self.now, light=True), self.camera.label(m)),
             "/objmod/meshes": self.objects.log_meshes, "/qarm/state": self.state,
             "/gp/grasp": lambda g: grasps.log(rec, "world/grasp", [g], self.mu),
             "/gp/plan_grasp/_service_event": lambda e: self.grasp_event(e, "world/grasps/plan_grasp"),
@@ -64,6 +66,7 @@ class Converter:
             "/gp/decompose/_service_event": self.decomposition,
             "/gp/path": self.path, "/imap/state": self.supervisor,
             "/human/pose": lambda m: human.log_pose(rec, m), "/human/hand": lambda m: human.log_hand(rec, m),
+            **self.camera.handlers,
         }
 
     def run(self, messages) -> None:
