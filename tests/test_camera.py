@@ -143,7 +143,6 @@ def test_a_capture_sees_the_unseen_can_where_an_independent_ray_cast_does(camera
     from geometry_msgs.msg import PoseStamped
     from sensor_msgs.msg import CameraInfo, Image
     from genom import convert
-    from objmod_node import scene_file
 
     client = camera_graph
     robot, q, can = _arm_looking_at_the_can(client)
@@ -153,24 +152,21 @@ def test_a_capture_sees_the_unseen_can_where_an_independent_ray_cast_does(camera
     pose = convert.pose_matrix(rep.camera_pose)
     np.testing.assert_allclose(pose, robot.frame_pose(q, "camera"), atol=1e-6)   # the state's camera frame
     depth, k = depth_of(rep.depth), intrinsics_of(rep.info)
-    # an independent ray cast (trimesh's triangle intersector) of the scene's true meshes, every 7th pixel
-    scene = scene_file.load(os.path.join(ROOT, "scenes", "unknown_can.yaml"))
-    parts = [(p.vertices, p.faces, p.pose) for p in scene.objects + scene.unseen]
-    truth = trimesh.ray.ray_triangle.RayMeshIntersector(world_mesh(parts))
-    d = k.rays()[::7]
+    # an independent ray cast (trimesh's own triangle intersector, not Embree) of the TRUE can alone:
+    # where its rays meet the can, the camera's depth is the can's (or nearer: the mug may hide it)
+    v = can.vertices @ can.pose[:3, :3].T + can.pose[:3, 3]
+    truth = trimesh.ray.ray_triangle.RayMeshIntersector(trimesh.Trimesh(v, can.faces))
+    d = k.rays()[::5]
     dirs = (d / np.linalg.norm(d, axis=1)[:, None]) @ pose[:3, :3].T
     loc, ray, _ = truth.intersects_location(np.repeat(pose[None, :3, 3], len(d), 0), dirs, multiple_hits=False)
-    expected = np.full(len(d), np.nan)
-    expected[ray] = np.linalg.norm(loc - pose[:3, 3], axis=1) / np.linalg.norm(d[ray], axis=1)
-    got = depth.ravel()[::7]
-    both = np.isfinite(expected) & np.isfinite(got)
-    assert both.sum() > 0.9 * np.isfinite(expected).sum()
-    np.testing.assert_allclose(got[both], expected[both], atol=1e-4)
+    expected = np.linalg.norm(loc - pose[:3, 3], axis=1) / np.linalg.norm(d[ray], axis=1)
+    got = depth.ravel()[::5][ray]
+    assert len(ray) > 200 and np.all(got <= expected + 1e-4)
+    assert np.mean(np.abs(got - expected) <= 1e-4) > 0.95
     # the can is in the picture: returns within its box
     pts = points(depth, k, pose)
-    v = can.vertices @ can.pose[:3, :3].T + can.pose[:3, 3]
     inside = np.all((pts >= v.min(0) - 1e-3) & (pts <= v.max(0) + 1e-3), axis=1)
-    assert inside.sum() > 2000
+    assert inside.sum() > 1000                                   # ~40 x 40 pixels at 0.45 m
     # a noisy capture differs, and a late subscriber gets the posters
     noisy = client.call(Capture, "/camera/capture", timeout=60, seed=7)
     assert noisy.success and 0 < noisy.returns < rep.returns

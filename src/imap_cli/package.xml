@@ -10,5 +10,6 @@
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>imap_robots</exec_depend>
   <exec_depend>imap_core</exec_depend>
+  <exec_depend>camera_node</exec_depend>
   <export><build_type>ament_python</build_type></export>
 </package>

@@ -10,5 +10,7 @@
   <exec_depend>imap_interfaces</exec_depend>
   <exec_depend>imap_robots</exec_depend>
   <exec_depend>imap_core</exec_depend>
+  <exec_depend>camera_node</exec_depend>
+  <exec_depend>gp_node</exec_depend>
   <export><build_type>ament_python</build_type></export>
 </package>
