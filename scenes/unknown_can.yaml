@@ -43,5 +43,5 @@ unseen:                          # in the world, not in the world model: only th
   - id: soup_can
     source: ycb:005_tomato_soup_can
     on: living_table
-    xy: [-0.25, -0.2]            # beside the mug
+    xy: [-0.25, -0.28]           # 28 cm beside the mug
     yaw: 0.0

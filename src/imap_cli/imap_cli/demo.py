@@ -1,9 +1,13 @@
 """`imap demo`: the pick-and-place of thesis 2.3 / 5.4, end to end, every module a process.
 
-Starts the graph (graphs/imap.yaml: qarm, xarm, fingm, gp, objmod with the scene, imap), records
-the run (`imap record`, rosbag2 MCAP), asks the supervisor for /imap/pick_and_place, prints each
-operator with its flag and time and a summary (planning vs execution), stops everything, and
+Starts the graph (graphs/imap.yaml: qarm, xarm, fingm, gp, objmod with the scene, camera, imap),
+records the run (`imap record`, rosbag2 MCAP), asks the supervisor for /imap/pick_and_place, prints
+each operator with its flag and time and a summary (planning vs execution), stops everything, and
 succeeds only if the object ends at the target pose (within 1 cm and 5 degrees).
+
+`--unknown-object`: the object is one of the scene's unseen objects (scenes/unknown_can.yaml): first
+ObjMod builds its model from the wrist camera's views (/objmod/model_from_views, on the support
+under it, around where it stands), then the pick-and-place runs on that model.
 """
 from __future__ import annotations
 
@@ -26,6 +30,7 @@ PLANNING = {"SP_op", "SG_op", "CT_op", "PP_op", "RG_op", "choose"}
 UP_WAIT = 300.0   # s for the graph to come up (a loaded machine: six processes importing pinocchio, coal, OMPL)
 RECORDED = ("/imap/pick_and_place/_service_event", "/imap/state", "/qarm/state", "/objmod/objects",
             "/gp/plan_path/_service_event", "/xarm/track_path/_service_event")   # waited for
+VIEWS_TIMEOUT = 600.0   # s for /objmod/model_from_views (each view: a path, a motion, a capture)
 
 
 def _distance(p, q) -> float:
@@ -76,8 +81,9 @@ def _stop(proc, grace: float = 15.0):
         pass
 
 
-def run_task(graph, params, modules, topics, args, log, log_path, srv, service, req, intro):
-    """Start `graph` with `params`, record it (waiting for `topics`), send `req` to `service`, stop
+def run_task(graph, params, modules, topics, args, log, log_path, srv, service, req, intro, first=()):
+    """Start `graph` with `params`, record it (waiting for `topics`), send the `first` requests
+    ((srv, service, request, what it does, its reply's printer)) in turn, then `req` to `service`, stop
     everything: (reply, seconds of the task), or the exit code of a failure to get there."""
     import rclpy
 
@@ -99,6 +105,18 @@ def run_task(graph, params, modules, topics, args, log, log_path, srv, service, 
         if not spin_until(node, client.service_is_ready, UP_WAIT):
             print(f"imap demo: {service} did not appear", file=sys.stderr)
             return 1
+        for f_srv, f_service, f_req, what, show in first:
+            f_client = node.create_client(f_srv, f_service)
+            if not spin_until(node, f_client.service_is_ready, UP_WAIT):
+                print(f"imap demo: {f_service} did not appear", file=sys.stderr)
+                return 1
+            print(what)
+            future = f_client.call_async(f_req)
+            if not spin_until(node, future.done, VIEWS_TIMEOUT):
+                print(f"imap demo: no reply from {f_service} in {VIEWS_TIMEOUT:g} s", file=sys.stderr)
+                return 1
+            if not show(future.result()):
+                return 1
         print(intro)
         t_task = time.monotonic()
         future = client.call_async(req)
@@ -139,8 +157,9 @@ def run(args) -> int:
         req.support_id, req.target, goal = "", _pose(args.pose), f"at {args.pose}"
     intro = (f"imap demo: pick {args.object} and place it {goal} "
              f"[scene {os.path.relpath(args.scene, root)}, seed {args.seed}, time scale {args.time_scale}]")
-    out = run_task(graph, params, ["qarm", "xarm", "fingm", "gp", "objmod", "imap"], RECORDED, args, log,
-                   log_path, PickAndPlace, "/imap/pick_and_place", req, intro)
+    first = [unknown_object(args)] if args.unknown_object else []
+    out = run_task(graph, params, ["qarm", "xarm", "fingm", "gp", "objmod", "camera", "imap"], RECORDED, args, log,
+                   log_path, PickAndPlace, "/imap/pick_and_place", req, intro, first)
     if isinstance(out, int):
         return out
     rep, task = out
@@ -149,6 +168,38 @@ def run(args) -> int:
     for i, step in enumerate(steps):
         print(("regrasp: " if i == 0 else "         ") + step)
     return report(args, rep, task, t0, PLANNING)
+
+
+def unknown_object(args):
+    """The request that builds the unseen object's model from views: the region is the support under
+    it and where it stands (what a user who saw it there would give), the rest ObjMod's defaults."""
+    from imap_interfaces.srv import ModelFromViews
+    from objmod_node import scene_file
+
+    scene = scene_file.load(args.scene)
+    part = next((p for p in scene.unseen if p.id == args.object), None)
+    if part is None:
+        raise SystemExit(f"imap demo: {args.object!r} is not an unseen object of {args.scene} "
+                         f"(unseen: {[p.id for p in scene.unseen]})")
+    v = part.vertices @ part.pose[:3, :3].T + part.pose[:3, 3]
+    centre = (v.min(0) + v.max(0)) / 2
+    support = min((p for p in scene.fixed if p.support), key=lambda p: abs(
+        (p.vertices @ p.pose[:3, :3].T + p.pose[:3, 3])[:, 2].max() - v[:, 2].min()))
+    req = ModelFromViews.Request(id=args.object, support=support.id, views=args.views, seed=args.seed)
+    req.point.x, req.point.y = float(centre[0]), float(centre[1])
+    req.size.x = req.size.y = 0.2
+    req.size.z = 0.3
+
+    def show(rep) -> bool:
+        if not rep.success:
+            print(f"model_from_views: {rep.exception}: {rep.detail}", file=sys.stderr)
+            return False
+        print(f"model_from_views: {rep.detail} in {rep.seconds:.1f} s (motions {rep.motion_seconds:.1f} s, "
+              f"captures {rep.capture_seconds:.2f} s, fusion {rep.fusion_seconds:.2f} s)")
+        return True
+    return (ModelFromViews, "/objmod/model_from_views", req,
+            f"imap demo: {args.object} is unseen: ObjMod builds its model from views on {support.id} "
+            f"around ({centre[0]:.2f}, {centre[1]:.2f})", show)
 
 
 def report(args, rep, task: float, t0: float, planning_ops, passed: bool = True, task_note: str = "",

@@ -88,6 +88,10 @@ def parser() -> argparse.ArgumentParser:
     d.add_argument("--json", default=None, help="also write the summary here")
     d.add_argument("--log", default=None, help="the modules' output (default ros_ws/log/demo.log)")
     d.add_argument("--timeout", type=float, default=None, help="s for the task's reply (180; hand_over 600)")
+    d.add_argument("--unknown-object", action="store_true",
+                   help="the object is unseen (scenes/unknown_can.yaml): ObjMod first builds its model from the "
+                        "wrist camera's views (/objmod/model_from_views), then the pick-and-place runs on it")
+    d.add_argument("--views", type=int, default=0, help="--unknown-object: views to take (0: until coverage)")
 
     w = sub.add_parser("wait", help="wait until modules answer: imap wait gp qarm")
     w.add_argument("modules", nargs="+")
@@ -117,7 +121,10 @@ def main(argv=None) -> int:
         from .up import run
     elif args.verb == "demo":
         human = args.task == "hand_over" and args.receiver == "human"
-        args.bag = args.bag or f"bags/{args.task}{'_human' if human else ''}.mcap"
+        if args.unknown_object and args.scene == "scenes/kitchen.yaml":
+            args.scene = "scenes/unknown_can.yaml"
+        unknown = "_unknown_object" if args.unknown_object else ""
+        args.bag = args.bag or f"bags/{args.task}{'_human' if human else ''}{unknown}.mcap"
         args.timeout = args.timeout or (600.0 if args.task == "hand_over" else 180.0)
         if args.task == "hand_over":
             from .demo_hand_over import run

@@ -40,6 +40,7 @@ DEFAULT_SIZE = 0.3          # m, the region's box side
 RADIUS = 0.45               # m, the semi-sphere's radius (the camera's distance to the region's centre)
 DEFAULT_COVERAGE = 0.95
 DEFAULT_MAX_VIEWS = 16
+MAX_FACES = 10000           # a model from views: smooth at 2 mm voxels, as light as a YCB mesh for gP
 PLAN_BUDGET = 5.0           # s, gP's budget for one view's path
 CALL_TIMEOUT = {"plan": 30.0, "move": 120.0, "capture": 10.0}
 
@@ -141,12 +142,12 @@ def _done(L) -> bool:
 
 def choose(a):
     L = a.local
-    t = time.perf_counter()
+    L.mark = time.perf_counter()       # a view's motion: its choice, IK, path and motion
     robot, q = _state(a)
     while True:
-        i = views.next_best(L.volume, L.cells, L.k, L.taken, L.refused)
+        i = views.next_best(L.volume, L.cells, L.k, L.taken, L.refused, target=L.target)
         if i is None:
-            L.motion_s += time.perf_counter() - t
+            L.motion_s += time.perf_counter() - L.mark
             if not L.taken:
                 raise GenomError("objmod::unreachable_views",
                                  f"none of the {len(L.cells)} view cells around ({L.target[0]:.3f}, {L.target[1]:.3f}, "
@@ -158,25 +159,22 @@ def choose(a):
             break
         L.refused.add(i)
     L.cell, (L.goal, L.view) = i, found
-    L.motion_s += time.perf_counter() - t
     return "plan"
 
 
 def plan(a):
     L = a.local
-    t = time.perf_counter()
     robot = a.ids.robots[a.params.qarm][0]
-    names = list(robot.names)
-    goal = JointState(name=[n for n in names if n not in robot.finger_names],
-                      position=[float(L.goal[robot.index[n]]) for n in names if n not in robot.finger_names])
+    joints = [n for n in robot.names if n not in robot.finger_names]
+    goal = JointState(name=joints, position=[float(L.goal[robot.index[n]]) for n in joints])
     req = PlanPath.Request(goal=goal, end_effector=robot.end_effector, obstacles=[L.region_msg],
                            seed=int(a.req.seed), time_budget=PLAN_BUDGET, robot=a.params.qarm)
     rep = a.wait_reply("plan_path", req, CALL_TIMEOUT["plan"])
-    L.motion_s += time.perf_counter() - t
     if isinstance(rep, Pause):
         return rep
     if not rep.success:
         L.refused.add(L.cell)
+        L.motion_s += time.perf_counter() - L.mark
         return "choose"
     L.path = rep.path
     return "move"
@@ -184,29 +182,27 @@ def plan(a):
 
 def move(a):
     L = a.local
-    t = time.perf_counter()
     rep = a.wait_reply("track_path", TrackPath.Request(path=L.path, joint_space=True), CALL_TIMEOUT["move"])
-    L.motion_s += time.perf_counter() - t
     if isinstance(rep, Pause):
         return rep
+    L.motion_s += time.perf_counter() - L.mark
     if not rep.success:
         raise GenomError("objmod::execution_failed", f"the motion to view {len(L.taken) + 1}: {rep.exception}: {rep.detail}")
+    L.mark = time.perf_counter()
     return "capture"
 
 
 def capture(a):
     L = a.local
-    t = time.perf_counter()
     seed = (int(a.req.seed) * 1000 + len(L.taken) + 1) % 2**31 or 1
     rep = a.wait_reply("capture", Capture.Request(seed=seed), CALL_TIMEOUT["capture"])
-    L.capture_s += time.perf_counter() - t
     if isinstance(rep, Pause):
         return rep
+    L.capture_s += time.perf_counter() - L.mark
     if not rep.success:
         raise GenomError("objmod::capture_failed", f"view {len(L.taken) + 1}: {rep.exception}: {rep.detail}")
     t = time.perf_counter()
-    pose = convert.pose_matrix(rep.camera_pose)
-    L.volume.integrate(depth_of(rep.depth), L.k, pose)
+    L.volume.integrate(depth_of(rep.depth), L.k, convert.pose_matrix(rep.camera_pose))
     L.fusion_s += time.perf_counter() - t
     L.taken.append(L.cell)
     L.poses.append(rep.camera_pose)
@@ -217,7 +213,7 @@ def finish(a):
     L, r = a.local, a.req
     t = time.perf_counter()
     try:
-        v, f = surface.closed_surface(L.volume, max_faces=int(a.params.max_faces))
+        v, f = surface.closed_surface(L.volume, max_faces=int(a.params.view_max_faces))
     except surface.NothingSeen as e:
         raise GenomError("objmod::no_object_seen", f"{len(L.taken)} views of the region: {e}") from None
     L.fusion_s += time.perf_counter() - t

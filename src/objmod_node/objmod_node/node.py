@@ -295,6 +295,7 @@ component = Component(
                 "human": "human",                                 # the human receiver's module
                 "camera": "camera", "gp": "gp", "xarm": "xarm",   # model_from_views' modules
                 "view_radius": from_views.RADIUS,                 # m, the NBV semi-sphere's radius
+                "view_max_faces": from_views.MAX_FACES,           # a model from views is decimated to this
                 "max_faces": L.Limits.max_faces, "max_file_bytes": L.Limits.max_file_bytes},
     init=init,
     inputs=[Input("state", "/{qarm}/state", JointState, at_start=True),
