@@ -4,10 +4,12 @@ Curless and Levoy (1996) and KinectFusion (Newcombe et al. 2011), over an axis-a
 
 Each voxel holds the running weighted average of the projective signed distance (the measured
 depth of the pixel its centre projects to, minus the centre's depth, in units of the truncation and
-clipped to [-1, 1]) and the sum of its weights (capped, a moving average beyond). A voxel whose
-weight is 0 was never seen (unknown); a seen voxel is free when its average is positive (in front
-of the surface), occupied otherwise. Samples farther behind the measured surface than `behind` are
-not integrated (what lies there is hidden), so a thin wall seen from both sides keeps its two faces.
+clipped to [-1, 1]) and the sum of its weights (capped, a moving average beyond); a sample weighs
+1 / sigma^2 of the sensor's noise (depth and incidence, from the image). A voxel whose weight is 0
+was never seen (unknown); a seen voxel is free when its average is positive (in front of the
+surface), occupied otherwise. Samples farther behind the measured surface than `behind` are not
+integrated but mark the voxel hidden (what the object may fill), so a thin wall seen from both
+sides keeps its two faces. A ray without return far from any return looked into the void: free.
 
 Everything at or below the floor (the support plane's height, world z) counts as outside: the
 table is not part of the object and the object's unseen bottom closes against the plane.
@@ -94,6 +96,7 @@ class Volume:
         self.settled = np.zeros(nblocks, bool)                # pure, each voxel seen `settle` times
         self.views = 0
         self.cameras = []                                     # the views' camera positions (world)
+        self._grids = None
         bi = np.stack(np.meshgrid(*[np.arange(x) for x in nb], indexing="ij"), -1).reshape(-1, 3)
         self._block_origin = lower + bi * (B * voxel)          # each block's lower corner
         li = np.stack(np.meshgrid(*[np.arange(B)] * 3, indexing="ij"), -1).reshape(-1, 3)
@@ -121,6 +124,12 @@ class Volume:
         bx, by, bz = self.blocks
         return a.reshape(bx, by, bz, B, B, B).transpose(0, 3, 1, 4, 2, 5).reshape(self.shape)
 
+    def grids(self):
+        """(weight, tsdf, hidden) as dense grids (kept until the next view; do not modify them)."""
+        if self._grids is None or self._grids[0] != self.views:
+            self._grids = (self.views, self.dense(self.weight), self.dense(self.tsdf), self.dense(self.hidden))
+        return self._grids[1:]
+
     def centres(self, axis: int) -> np.ndarray:
         """The voxel centres' coordinates along one axis (world, m)."""
         return self.lower[axis] + (np.arange(self.shape[axis]) + 0.5) * self.voxel
@@ -133,8 +142,7 @@ class Volume:
     def states(self):
         """(free, occupied, unknown) dense boolean grids; the layers at or below the floor are in none
         of them (outside)."""
-        w = self.dense(self.weight)
-        t = self.dense(self.tsdf)
+        w, t, _ = self.grids()
         up = self.above_floor()[None, None, :]
         seen = (w > 0) & up
         free = seen & (t > 0)
@@ -143,19 +151,20 @@ class Volume:
     def hidden_unknown(self) -> np.ndarray:
         """Dense boolean grid of the unknown voxels seen behind a surface (what the object may fill),
         as opposed to those no view had in its field (no evidence of anything)."""
-        return self.dense(self.hidden & (self.weight == 0))
+        w, _, hidden = self.grids()
+        return hidden & (w == 0)
 
     def surface_and_frontier(self, near: int | None = None):
         """(surface, frontier) dense boolean grids: occupied voxels next to free ones (the seen
         surface), and unknown voxels next to free ones (the edge of the seen space, 6-neighbours)
-        within `near` voxels of an occupied one (default NEAR_SURFACE; 0: anywhere): the rims of
-        the seen surface and of its shadows, not the edges of the space no return came from (beyond
-        the support, whose voxels no view can tell)."""
+        within `near` voxels (along each axis) of an occupied one (default NEAR_SURFACE; 0:
+        anywhere): the rims of the seen surface and of its shadows, not the edges of the space no
+        return came from (beyond the support, whose voxels no view can tell)."""
         free, occupied, unknown = self.states()
         near = NEAR_SURFACE if near is None else int(near)
         frontier = unknown & _dilate6(free)
         if near > 0:
-            frontier &= ndimage.binary_dilation(occupied, iterations=near)
+            frontier &= _near(occupied, near)
         return occupied & _dilate6(free), frontier
 
     def coverage(self) -> float:
@@ -169,17 +178,17 @@ class Volume:
     def field(self) -> np.ndarray:
         """The dense signed distance field (in truncations, positive outside) the surface is made of:
         the average where seen, -1 (inside) where never seen (with `unseen_inside` False, only where
-        seen behind a surface: a voxel no view had in its field is outside), positive at or below the floor
-        (the half-space above the support plane intersected with the seen object). The layers within
+        seen behind a surface: a voxel no view had in its field is outside), positive at or below
+        the floor (the half-space above the support plane intersected with the seen object). The layers within
         `base` of the floor are the section above them carried down to it (a voxel there is as
         outside as the one above it): the support's noisy returns leave no rim around the object.
         close_bottom: the first layer above the floor is inside over the object's footprint (that
         section with its holes filled): a cavity seen empty down to the support through a bottom
         thinner than the noise (a mug's) keeps a bottom a voxel thick."""
-        w = self.dense(self.weight)
-        f = np.where(w > 0, self.dense(self.tsdf), np.float32(-1.0))
+        w, t, hidden = self.grids()
+        f = np.where(w > 0, t, np.float32(-1.0))
         if not self.unseen_inside:
-            f[self.dense(~self.hidden) & (w == 0)] = 1.0
+            f[~hidden & (w == 0)] = 1.0
         if self.floor is not None:
             np.maximum(f, self.floor_term(self.centres(2))[None, None, :], out=f)
             z = self.centres(2) - self.floor
@@ -187,11 +196,11 @@ class Volume:
             for i in low[::-1]:
                 if i + 1 < f.shape[2]:
                     np.maximum(f[:, :, i], f[:, :, i + 1], out=f[:, :, i])
-            first = np.flatnonzero(z > 0)
-            if self.close_bottom and len(first):
-                i = first[0]
-                # the footprint: the section above the base, holes filled; its first layer inside
-                foot = ndimage.binary_fill_holes(f[:, :, low[-1] + 1 if len(low) and low[-1] + 1 < f.shape[2] else i] < 0)
+            up = np.flatnonzero(z > 0)
+            if self.close_bottom and len(up):
+                i = up[0]                                  # the first layer above the floor
+                j = min(low[-1] + 1, f.shape[2] - 1) if len(low) else i
+                foot = ndimage.binary_fill_holes(f[:, :, j] < 0)   # the footprint, holes filled
                 f[:, :, i] = np.where(foot, np.minimum(f[:, :, i], self.floor_term(self.centres(2)[i])), f[:, :, i])
         return f
 
@@ -336,10 +345,10 @@ class Volume:
 
 def prepared(depth: np.ndarray, k, smooth: int = 1, incidence: bool = True, edge: float = EDGE,
              void: int = VOID):
-    """(depth, weight) images of one view made ready for fusion: dropouts filled from their neighbours,
-    each return averaged with its
-    neighbours within `smooth` pixels that lie within `edge` of it (an edge-keeping box filter: the
-    sensor's noise down by the square root of their count, the depth jumps kept), and each return's
+    """(depth, weight) images of one view made ready for fusion: dropouts filled from their
+    neighbours, each return averaged with its neighbours within `smooth` pixels that lie within
+    `edge` of it (an edge-keeping box filter: the sensor's noise down by the square root of their
+    count, the depth jumps kept), and each return's
     weight 1 / sigma^2 of the sensor's noise relative to a frontal return at 0.5 m (sigma grows with
     the depth and with 1 / cos of the incidence, estimated from the image's normals). A pixel without
     return whose neighbours within `void` pixels have none either looked into the void (beyond the
@@ -369,7 +378,7 @@ def prepared(depth: np.ndarray, k, smooth: int = 1, incidence: bool = True, edge
     if incidence:
         w *= _cos_incidence(depth, k) ** 2
     if void > 0:      # rays that met nothing, far from any return: free to the sensor's range
-        empty = ndimage.binary_erosion(~ok, np.ones((2 * void + 1, 2 * void + 1), bool), border_value=1)
+        empty = ndimage.minimum_filter((~ok).view(np.uint8), size=2 * void + 1, mode="constant", cval=1) > 0
         depth = np.where(empty, np.float32(VOID_DEPTH), depth)
         w = np.where(empty, np.float32(VOID_WEIGHT), w)
     return depth, w
@@ -386,11 +395,11 @@ def _dropouts_filled(depth: np.ndarray, edge: float) -> np.ndarray:
     hole = np.isnan(depth) & (count >= 6)
     if not hole.any():
         return depth
-    m = n[:, hole]
-    spread = np.nanmax(m, axis=0) - np.nanmin(m, axis=0)
+    rows, cols = np.nonzero(hole)
+    m = n[:, rows, cols]
+    fill = np.nanmax(m, axis=0) - np.nanmin(m, axis=0) < edge
     out = depth.copy()
-    out[np.flatnonzero(hole.ravel())[spread < edge] // W, np.flatnonzero(hole.ravel())[spread < edge] % W] = \
-        np.nanmean(m[:, spread < edge], axis=0)
+    out[rows[fill], cols[fill]] = np.nanmean(m[:, fill], axis=0)
     return out
 
 
@@ -416,8 +425,8 @@ def _cos_incidence(depth: np.ndarray, k, step: int = 2) -> np.ndarray:
 
 class _RectMinMax:
     """Min and max of the returns (NaN skipped), and whether a pixel has none, over pixel rectangles,
-    in O(1) per rectangle: tiles of
-    4x4 pixels and a 2D sparse table of their extrema (a rectangle is rounded out to whole tiles)."""
+    in O(1) per rectangle: tiles of 4x4 pixels and 2D sparse tables of their extrema (a rectangle is
+    rounded out to whole tiles)."""
 
     T = 4
 
@@ -476,6 +485,18 @@ def _sparse_table(a: np.ndarray, ky: int, kx: int, op) -> np.ndarray:
     return t
 
 
+def _near(a: np.ndarray, r: int) -> np.ndarray:
+    """The voxels within r (Chebyshev) of one in `a`: a separable maximum over the box that holds
+    them, a margin of r."""
+    out = np.zeros(a.shape, bool)
+    idx = [np.flatnonzero(a.any(axis=tuple(j for j in range(3) if j != i))) for i in range(3)]
+    if not len(idx[0]):
+        return out
+    box = tuple(slice(max(x[0] - r, 0), x[-1] + r + 1) for x in idx)
+    out[box] = ndimage.maximum_filter(a[box].view(np.uint8), size=2 * r + 1, mode="constant") > 0
+    return out
+
+
 def _dilate6(a: np.ndarray) -> np.ndarray:
     """The voxels with a 6-neighbour in `a` (the grid's border has none beyond)."""
     out = np.zeros_like(a)
@@ -486,12 +507,3 @@ def _dilate6(a: np.ndarray) -> np.ndarray:
     out[:, :, 1:] |= a[:, :, :-1]
     out[:, :, :-1] |= a[:, :, 1:]
     return out
-
-
-def grid_index(volume: Volume, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(indices (N, 3) of the voxels holding world points, mask of the points inside the grid)."""
-    i = np.floor((np.asarray(points, float) - volume.lower) / volume.voxel).astype(np.int64)
-    ok = np.all((i >= 0) & (i < np.array(volume.shape)), axis=1)
-    return i, ok
-
-

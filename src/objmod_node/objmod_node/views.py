@@ -4,9 +4,14 @@ a discrete semi-sphere around the object, where it sees the most of what is stil
 - cells: the semi-sphere's cells, rings of elevation and azimuth and the top;
 - look_at: the camera's optical frame at a cell, looking at the centre;
 - gain: per cell, the unknown surface it would see: the frontier voxels of the volume (unknown
-  voxels next to free ones, tsdf.Volume.surface_and_frontier) inside its frustum whose line of sight
-  to the cell crosses no occupied (nor unknown) voxel;
-- next_best: the cell of most gain not yet taken nor refused.
+  voxels next to free ones, near the seen surface: tsdf.Volume.surface_and_frontier) inside its
+  frustum whose line of sight to the cell crosses no occupied voxel (nor one seen behind a surface),
+  with something behind them to return the light, and that no view taken looked at from about there;
+- next_best: the cell of most gain not yet taken nor refused (None when none would see more).
+
+The caller's loop: i = next_best(volume, cells, k, taken, refused); pose = look_at(cells[i], centre);
+volume.integrate(depth, k, true pose); until enough views or volume.coverage() is high; then
+surface.closed_surface(volume).
 """
 from __future__ import annotations
 
