@@ -26,7 +26,7 @@ TOP = 0.70                 # the table's top (the support plane, the volume's fl
 XY = (0.5, 0.0)            # where the objects stand
 RADIUS = 0.45              # the semi-sphere's radius
 VOXEL, TRUNCATION, BEHIND = 0.002, 0.006, 0.003
-VIEWS = 12                 # views chosen by next_best for the YCB objects (10 leave the bleach cleanser's cap a 5.5 mm speck)
+VIEWS = 12                 # views by next_best for the YCB objects (10 leave a 5.5 mm speck on the bleach's cap)
 
 
 def stand(v, f):
@@ -223,8 +223,9 @@ def test_the_cost_of_a_view_and_of_the_surface_for_a_0_3_m_region():
     t = time.perf_counter()
     i = views.next_best(vol, cells, K, [8, 12, 2, 6, 17, 20], set())
     nbv_ms = 1e3 * (time.perf_counter() - t)
-    print(f"\n0.3 m region, {np.prod(vol.shape) / 1e6:.1f} M voxels of 2 mm: integrate {np.round(ms).astype(int).tolist()} "
-          f"ms a view (median {np.median(ms):.0f}), surface {surface_ms:.0f} ms ({len(f)} faces), next_best {nbv_ms:.0f} ms")
+    print(f"\n0.3 m region, {np.prod(vol.shape) / 1e6:.1f} M voxels of 2 mm: integrate "
+          f"{np.round(ms).astype(int).tolist()} ms a view (median {np.median(ms):.0f}), surface {surface_ms:.0f} ms "
+          f"({len(f)} faces), next_best {nbv_ms:.0f} ms")
     assert np.median(ms) < 100
     assert surface_ms < 1000
     assert_closed(v, f)

@@ -42,9 +42,10 @@ def closed_surface(volume: Volume, max_faces: int = MAX_FACES, min_fraction: flo
 
     close_holes: the inside's pinholes (the noise's, through thin walls: each a tunnel) are closed
     first (a morphological closing by a cube of 3 voxels, adding only). Where the decimation would
-    still open the surface (it pinches the tiny tunnels left), the field is smoothed around those spots (a Gaussian of a voxel, over 3,
-    5, 7... voxels about them) and the surface made again, up to `repairs` times, the last one from
-    voxels twice as big (a big voxel inside where any of its eight is: thin walls kept, thicker)."""
+    still open the surface (it pinches the tiny tunnels left), the field is smoothed around those
+    spots (a Gaussian of a voxel, over 3, 5, 7... voxels about them) and the surface made again, up
+    to `repairs` times, the last one from voxels twice as big (a big voxel inside where any of its
+    eight is: thin walls kept, thicker)."""
     if max_faces < 4:
         raise ValueError(f"max_faces {max_faces} < 4: no closed surface has fewer")
     _, occupied, _ = volume.states()

@@ -214,14 +214,16 @@ class Volume:
     # --- fusion --------------------------------------------------------------------------
     def integrate(self, depth, k, camera_pose, weight: float = 1.0, smooth: int = 1,
                   incidence: bool = True, void: int = VOID) -> dict:
-        """Fuse one depth image (H, W metres along the optical z, NaN: no return) seen with
-        intrinsics `k` from `camera_pose` (4x4, the optical frame in the world: z forward, x right,
-        y down) with `weight`: each voxel's projective signed distance, truncated, into its running
-        weighted average (Curless-Levoy; KinectFusion's projective TSDF). Returns counts of the
-        blocks settled at once and projected voxel by voxel."""
+        """Fuse one depth image (H, W metres along the optical z; NaN, infinite or 0: no return) seen
+        with intrinsics `k` from `camera_pose` (4x4, the optical frame in the world: z forward, x
+        right, y down) with `weight`: each voxel's projective signed distance, truncated, into its
+        running weighted average (Curless-Levoy; KinectFusion's projective TSDF). The image is
+        prepared first (`prepared`: smooth, incidence, void). Returns counts of the blocks settled
+        at once and projected voxel by voxel."""
         depth = np.asarray(depth, np.float32)
         if depth.shape != (k.height, k.width):
             raise ValueError(f"depth image {depth.shape} for intrinsics {k.width}x{k.height}")
+        depth = np.where(np.isfinite(depth) & (depth > 0), depth, np.float32(np.nan))   # REP 118's +-inf, 0
         depth, pixel_weight = prepared(depth, k, smooth, incidence, void=void)
         pose = np.asarray(camera_pose, float)
         inv = np.linalg.inv(pose)
