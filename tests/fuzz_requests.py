@@ -10,11 +10,11 @@ import os
 import numpy as np
 from hypothesis import strategies as st
 
-from geometry_msgs.msg import Point, Pose
+from geometry_msgs.msg import Point, Pose, Vector3
 from imap_interfaces.msg import Grasp, ObjectModel
-from imap_interfaces.srv import (AbortActivity, Attach, CheckCompatibility, Close, Decompose, Detach, Goto,
-                                 LoadObject, LoadScene, Open, PickAndPlace, PlanDoubleGrasp, PlanGrasp,
-                                 PlanGraspSet, PlanPath, Regrasp, SetObjectPose, StablePlacements, Stop,
+from imap_interfaces.srv import (AbortActivity, Attach, Capture, CheckCompatibility, Close, Decompose, Detach,
+                                 Goto, LoadObject, LoadScene, ModelFromViews, Open, PickAndPlace, PlanDoubleGrasp,
+                                 PlanGrasp, PlanGraspSet, PlanPath, Regrasp, SetObjectPose, StablePlacements, Stop,
                                  Track, TrackPath)
 from sensor_msgs.msg import JointState
 from shape_msgs.msg import Mesh, MeshTriangle
@@ -156,6 +156,16 @@ BUILDERS = {
     "objmod/attach": lambda d: ("/objmod/attach", Attach, dict(id=d(ident)), {"/objmod/objects"}),
     "objmod/detach": lambda d: ("/objmod/detach", Detach, dict(id=d(ident), set_pose=d(st.booleans()),
                                                                 pose=d(pose())), {"/objmod/objects"}),
+    # a valid one takes one view at most (max_views 1): the arm moves, the camera captures, a model may be loaded
+    "objmod/model_from_views": lambda d: ("/objmod/model_from_views", ModelFromViews, dict(
+        id=d(ident), support=d(st.sampled_from(["", "living_table", "kitchen_table", "shelf", "nope", "x" * 5000])),
+        point=Point(x=d(number), y=d(number), z=d(number)), size=Vector3(x=d(number), y=d(number), z=d(number)),
+        views=d(st.sampled_from([0, 1, 65, 2**32 - 1])), coverage=d(number),
+        max_views=d(st.sampled_from([1, 65, 2**32 - 1])), seed=d(st.integers(0, 2**32 - 1)), density=d(number),
+        voxel=d(st.sampled_from([0.0, 1e-4, 0.004, 0.05, math.nan, -1.0, 1e308, 5e-324]))),
+        {"/objmod/objects", "/gp/path", "/xarm/trajectory", *ARM_STATE}),
+    "camera/capture": lambda d: ("/camera/capture", Capture, dict(
+        seed=d(st.integers(0, 2**32 - 1)), noiseless=d(st.booleans())), set()),
     "qarm/goto": lambda d: ("/qarm/goto", Goto, dict(target=d(joint_state()), speed_scale=d(number)), ARM_STATE),
     "qarm/move_fingers": lambda d: ("/qarm/move_fingers", Goto, dict(target=d(joint_state()), speed_scale=d(number)),
                                     ARM_STATE),
@@ -201,6 +211,6 @@ BUILDERS = {
         object_id=d(st.sampled_from(["", "nope", "kitchen_table", "x" * 300, "a b"])), target=d(pose()),
         support_id=d(ident), end_effector=d(st.sampled_from(["", "x", "human_hand"])),
         seed=d(st.integers(0, 2**32 - 1))), ALL),
-    "abort_activity": lambda d: (f"/{d(st.sampled_from(['objmod', 'qarm', 'xarm', 'fingm', 'gp', 'imap']))}/abort_activity",
+    "abort_activity": lambda d: (f"/{d(st.sampled_from(['objmod', 'qarm', 'xarm', 'fingm', 'gp', 'imap', 'camera']))}/abort_activity",
                                  AbortActivity, dict(id=d(st.sampled_from([0, 1, 7, 2**32 - 1]))), ALL),
 }

@@ -21,8 +21,9 @@ from helpers import LATCHED, ClientNode, Graph
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BATCHES = 340   # batches of 4 to 12 requests (derandomized: ~6.5 a batch): > 2,000 requests
 EXAMPLES = int(os.environ.get("IMAP_FUZZ_EXAMPLES", BATCHES))
-DEADLINE = {"objmod": 15.0, "qarm": 60.0, "xarm": 60.0, "fingm": 60.0, "gp": 180.0, "imap": 240.0,
-            "/objmod/load_scene": 120.0}   # reloading the kitchen reads its YCB meshes (a loaded machine)
+DEADLINE = {"objmod": 15.0, "qarm": 60.0, "xarm": 60.0, "fingm": 60.0, "gp": 180.0, "imap": 240.0, "camera": 30.0,
+            "/objmod/load_scene": 120.0,         # reloading the kitchen reads its YCB meshes (a loaded machine)
+            "/objmod/model_from_views": 300.0}   # one view: a path, a motion, a capture, the fusion
 UP_WAIT = 300.0
 POSTER_LAG = 10.0   # s a request's posters (a busy one's too) may still arrive after its reply (another writer
                     # than the reply's: DDS orders no two writers; a pick-and-place's last /fingm/state, 2 loaded cores)

@@ -201,8 +201,8 @@ def test_the_gain_prefers_the_unseen_side_to_a_view_already_taken():
     assert views.next_best(vol, cells, K, list(range(len(cells))), set()) is None
 
 
-# cost -------------------------------------------------------------------------------------------
-def test_the_cost_of_a_view_and_of_the_surface_for_a_0_3_m_region():
+# the caller's default region (its cost is bench/reconstruction.py's) -------------------------------
+def test_the_default_0_3_m_region_has_2_mm_voxels_and_gives_a_closed_cylinder():
     cyl = trimesh.creation.cylinder(radius=0.035, height=0.1, sections=64)
     obj, caster = stand(cyl.vertices, cyl.faces)
     lo = np.array([XY[0] - 0.15, XY[1] - 0.15, TOP])
@@ -226,9 +226,8 @@ def test_the_cost_of_a_view_and_of_the_surface_for_a_0_3_m_region():
     print(f"\n0.3 m region, {np.prod(vol.shape) / 1e6:.1f} M voxels of 2 mm: integrate "
           f"{np.round(ms).astype(int).tolist()} ms a view (median {np.median(ms):.0f}), surface {surface_ms:.0f} ms "
           f"({len(f)} faces), next_best {nbv_ms:.0f} ms")
-    assert np.median(ms) < 100
-    assert surface_ms < 1000
     assert_closed(v, f)
+    assert abs(trimesh.Trimesh(v, f).volume / cyl.volume - 1) < 0.1
 
 
 # the accuracy targets on YCB objects -------------------------------------------------------

@@ -38,7 +38,7 @@ from .errors import ObjmodError
 
 DEFAULT_SIZE = 0.3          # m, the region's box side
 RADIUS = 0.45               # m, the semi-sphere's radius (the camera's distance to the region's centre)
-DEFAULT_COVERAGE = 0.95
+DEFAULT_COVERAGE = 0.9     # what a thin-walled mug levels off at (its undercuts stay unseen)
 DEFAULT_MAX_VIEWS = 16
 MAX_FACES = 10000           # a model from views: smooth at 2 mm voxels, as light as a YCB mesh for gP
 PLAN_BUDGET = 5.0           # s, gP's budget for one view's path
@@ -216,6 +216,8 @@ def finish(a):
         v, f = surface.closed_surface(L.volume, max_faces=int(a.params.view_max_faces))
     except surface.NothingSeen as e:
         raise GenomError("objmod::no_object_seen", f"{len(L.taken)} views of the region: {e}") from None
+    except ObjmodError as e:
+        raise GenomError(e.name, f"the surface from {len(L.taken)} views: {e.detail}") from None
     L.fusion_s += time.perf_counter() - t
     pose = np.eye(4)
     pose[:3, 3] = [(v[:, 0].min() + v[:, 0].max()) / 2, (v[:, 1].min() + v[:, 1].max()) / 2, v[:, 2].min()]
