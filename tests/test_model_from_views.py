@@ -145,7 +145,7 @@ def test_refusals_say_why_and_change_nothing(graph, tmp_path):
         (dict(id="x", support="living_table", point=Point(x=1.2), voxel=1e-4), "genom::bad_input", "voxel"),
         (dict(id="x", support="living_table", point=Point(x=1.2), size=Vector3(x=2.0, y=2.0, z=2.0), voxel=0.001),
          "genom::bad_input", "voxels"),
-        (dict(id="living_table", support="living_table", point=Point(x=1.2)), "objmod::fixed", "furniture"),
+        (dict(id="living_table", support="living_table", point=Point(x=1.2)), "genom::bad_input", "furniture"),
         (dict(id="x", point=Point(x=1.2, z=2.6), size=Vector3(x=0.2, y=0.2, z=0.2)), "objmod::unreachable_views", "reachable"),
         (dict(id="x", support="living_table", point=Point(x=1.2, y=0.2), views=2), "objmod::no_object_seen", "views"),
     ]

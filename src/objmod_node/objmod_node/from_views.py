@@ -38,8 +38,9 @@ from .errors import ObjmodError
 
 DEFAULT_SIZE = 0.3          # m, the region's box side
 RADIUS = 0.45               # m, the semi-sphere's radius (the camera's distance to the region's centre)
-DEFAULT_COVERAGE = 0.9     # what a thin-walled mug levels off at (its undercuts stay unseen)
-DEFAULT_MAX_VIEWS = 16
+DEFAULT_VIEWS = 12         # the bleach cleanser's cap needs 12 (10 leave a 5 mm speck); coverage is no
+                           # predictor of the error (a mug levels off at 0.85-0.89 with its undercut unseen)
+MAX_VIEWS = 12
 MAX_FACES = 10000           # a model from views: smooth at 2 mm voxels, as light as a YCB mesh for gP
 PLAN_BUDGET = 5.0           # s, gP's budget for one view's path
 CALL_TIMEOUT = {"plan": 30.0, "move": 120.0, "capture": 10.0}
@@ -125,9 +126,9 @@ def start(a):
     L.scene = view_reach.known_world(a.ids.robots[a.params.qarm][0], _obstacles(a, L.lower, L.upper, r.id))
     L.region_msg = _region_msg(L.lower, L.upper)
     L.capture_s = L.motion_s = L.fusion_s = 0.0
-    L.want = r.views or 0
-    L.max_views = r.max_views or DEFAULT_MAX_VIEWS
-    L.coverage_target = r.coverage or DEFAULT_COVERAGE
+    L.want = r.views or (0 if r.coverage else DEFAULT_VIEWS)
+    L.max_views = r.max_views or max(MAX_VIEWS, r.views)
+    L.coverage_target = r.coverage
     return "choose"
 
 
