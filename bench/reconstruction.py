@@ -37,7 +37,8 @@ from objmod_node import scene_file
 from objmod_node.accuracy import hausdorff, volume_error
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-OBJECTS = [("soup_can", "005_tomato_soup_can", 0.0), ("mug", "025_mug", 0.0), ("drill", "035_power_drill", 1.2)]
+OBJECTS = [("soup_can", "005_tomato_soup_can", 0.0), ("mug", "025_mug", 0.0), ("bleach", "021_bleach_cleanser", 0.6),
+           ("drill", "035_power_drill", 1.2)]
 GRAPH = """modules:
   qarm: {package: qarm_sim_node, executable: qarm_sim_node, component: "qarm_sim_node.node:component",
          parameters: {scene: %(scene)s, time_scale: %(scale)s}}
@@ -108,6 +109,28 @@ def one(node, scene_path, id, seed):
     return out
 
 
+def render_ms(scene_path: str, runs: int = 20) -> float:
+    """The camera's own cost of one 320 x 240 capture of the scene (in process: ray cast + noise),
+    median of `runs`, from 0.45 m above the unseen object."""
+    from camera_node.depth import Intrinsics, render, world_mesh
+    from camera_node.noise import NoiseModel
+    from imap_core.raycast import Caster
+    from objmod_node import views
+
+    scene = scene_file.load(scene_path)
+    caster = Caster(world_mesh([(p.vertices, p.faces, p.pose) for p in scene.objects + scene.unseen]))
+    v = scene.unseen[0].vertices @ scene.unseen[0].pose[:3, :3].T + scene.unseen[0].pose[:3, 3]
+    centre = (v.min(0) + v.max(0)) / 2
+    pose = views.look_at(centre + [-0.3, 0.0, 0.34], centre)
+    k, noise, out = Intrinsics.from_fov(320, 240, 60), NoiseModel(), []
+    for i in range(runs):
+        t = time.perf_counter()
+        view = render(caster, pose, k)
+        noise.apply(view.depth, view.cos_incidence, i + 1)
+        out.append(time.perf_counter() - t)
+    return float(np.median(out)) * 1e3
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=3)
@@ -140,7 +163,9 @@ def main() -> int:
             f"{'Hausdorff mm':>12} {'volume %':>8} {'facets':>6} {'quality':>7} {'contact mm':>10} {'closure':>7}")
     lines = [f"bench/reconstruction.py --seeds {args.seeds} --time-scale {args.time_scale} "
              f"({time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}); medians over the seeds; "
-             "targets: Hausdorff <= 5 mm, volume within 10 %, capture < 100 ms", head]
+             "targets: Hausdorff <= 5 mm, volume within 10 %, capture < 100 ms",
+             f"the camera's own capture (320 x 240, ray cast + noise, in process, median of 20): "
+             f"{render_ms(scenes[OBJECTS[0][0]]):.1f} ms; 'capture ms' below is ObjMod's request to the reply", head]
     for id, ycb, runs in rows:
         ok = [r for r in runs if r["ok"]]
         closure = sum(r.get("closure", False) for r in ok)
