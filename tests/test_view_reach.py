@@ -1,7 +1,6 @@
 """A view's whole-robot configuration (objmod_node.view_reach, thesis 5.2.3): the camera frame of the
 configuration found is the view asked for (up to its roll about the optical axis), collision-free by
-an independent coal check of the robot against the table, and the base heading turns the short way
-without winding past its limit."""
+an independent coal check of the robot against the table; the base turns within its heading range."""
 import numpy as np
 import trimesh
 
@@ -35,11 +34,14 @@ def test_the_camera_frame_of_the_configuration_is_the_view_and_the_robot_is_clea
         assert not res.isCollision(), g.name
 
 
-def test_the_base_heading_turns_the_short_way_within_its_limits():
-    robot = load("gripper3")
-    i = robot.base_idx[2]
-    start, q = robot.neutral(), robot.neutral()
-    start[i], q[i] = 6.0, -0.2                 # -0.2 is 6.083 the short way: within 2 pi
-    assert np.isclose(view_reach.nearest_heading(robot, q, start)[i], 2 * np.pi - 0.2)
-    start[i], q[i] = 6.2, 0.2                  # the short way (6.483) is past 2 pi: the other one
-    assert np.isclose(view_reach.nearest_heading(robot, q, start)[i], 0.2)
+
+def test_the_base_turns_within_its_heading_range():
+    """imap_robots.base.turn_drive_turn (qarm, xarm and gP's motion checks follow it): views around a
+    table wound the heading up; a turn that would pass +-2 pi is made the other way round."""
+    from imap_robots.base import HEADING_LIMIT, turn_drive_turn
+    for start, goal in [((0, 0, 6.2), (1, 0.5, 0.3)), ((0, 0, -6.2), (-1, -0.5, -0.4)), ((0, 0, 6.0), (0, 0, -2.9))]:
+        poses = np.array(turn_drive_turn(start, goal))
+        assert np.all(np.abs(poses[:, 2]) <= HEADING_LIMIT), poses
+        assert np.isclose(np.cos(poses[-1, 2] - goal[2]), 1.0) and np.allclose(poses[-1, :2], goal[:2])
+    poses = np.array(turn_drive_turn((0, 0, 0.1), (1, 0, 0.2)))   # nowhere near the limit: as before
+    np.testing.assert_allclose(poses[:, 2], [0.1, 0.0, 0.0, 0.2], atol=1e-12)

@@ -51,19 +51,6 @@ def view_configuration(robot, scene: Scene, camera_pose: np.ndarray, start: np.n
         q = R.reach_with_fingers(robot, scene, view @ tool, start[robot.finger_idx], bases,
                                  seed_arm=start[robot.arm_idx], to_arm=to_arm)
         if q is not None:
-            return nearest_heading(robot, q, start), view
+            return q, view
     return None
 
-
-def nearest_heading(robot, q: np.ndarray, start: np.ndarray) -> np.ndarray:
-    """q with its base heading the equivalent angle (mod 2 pi) nearest the start's, within the joint's
-    limits: the base turns the short way, and views taken around a table do not wind the heading
-    past its limit (+-2 pi)."""
-    i = robot.base_idx[2]
-    turn = np.arctan2(np.sin(q[i] - start[i]), np.cos(q[i] - start[i]))
-    for heading in (start[i] + turn, start[i] + turn - 2 * np.pi, start[i] + turn + 2 * np.pi):
-        if robot.lower[i] <= heading <= robot.upper[i]:
-            out = q.copy()
-            out[i] = heading
-            return out
-    return q
