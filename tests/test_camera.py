@@ -101,16 +101,14 @@ CAMERA_GRAPH = """modules:
 
 
 @pytest.fixture(scope="module")
-def camera_graph(tmp_path_factory):
-    from helpers import ClientNode, Graph
+def camera_graph(tmp_path_factory, client):
+    """The graph, and the session's client node (closing a node of our own would shut rclpy down
+    under the session's)."""
+    from helpers import Graph
     path = tmp_path_factory.mktemp("camera") / "graph.yaml"
     path.write_text(CAMERA_GRAPH % {"scene": os.path.join(ROOT, "scenes", "unknown_can.yaml")})
     with Graph(str(path), "--timeout", "240", timeout=240):
-        client = ClientNode("camera_test")
-        try:
-            yield client
-        finally:
-            client.close()
+        yield client
 
 
 def _arm_looking_at_the_can(client):

@@ -54,7 +54,7 @@ def test_no_socket_of_a_running_graph_is_bound_off_loopback(client):
     with Graph(os.path.join(ROOT, "graphs", "imap.yaml"), "--timeout", "300", timeout=300) as graph:
         ready = next(x for x in graph.lines if "ready" in x)
         modules = {n: int(p) for n, p in re.findall(r"/(\w+) \(pid (\d+)\)", ready)}
-        assert set(modules) == {"qarm", "xarm", "fingm", "gp", "objmod", "imap"}, modules
+        assert set(modules) == {"qarm", "xarm", "fingm", "gp", "objmod", "camera", "imap"}, modules
         for name in modules:   # each one talks (a request and its reply)
             rep = client.call(AbortActivity, f"/{name}/abort_activity", timeout=120, id=0)
             assert not rep.success and rep.exception, (name, rep)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from helpers import ClientNode, Graph
+from helpers import Graph
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 GRAPH = """modules:
@@ -35,15 +35,13 @@ HAUSDORFF, VOLUME = 0.005, 0.10       # the issue's accuracy at 2 mm noise (the 
 
 
 @pytest.fixture(scope="module")
-def graph(tmp_path_factory):
+def graph(tmp_path_factory, client):
+    """The graph, and the session's client node (closing a node of our own would shut rclpy down
+    under the session's)."""
     path = tmp_path_factory.mktemp("views") / "graph.yaml"
     path.write_text(GRAPH % {"scene": os.path.join(ROOT, "scenes", "unknown_can.yaml")})
     with Graph(str(path), "--timeout", "300", timeout=300):
-        client = ClientNode("views_test")
-        try:
-            yield client
-        finally:
-            client.close()
+        yield client
 
 
 def _unseen(scene_path: str, id: str):

@@ -85,16 +85,16 @@ def _look_at_the_can(client, eye) -> None:
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory):
-    """The recorded bag, the capture replies, the .rrd read back, the view's seconds."""
-    from helpers import ClientNode, Graph
+def run(tmp_path_factory, client):
+    """The recorded bag, the capture replies, the .rrd read back, the view's seconds (the session's
+    client node: closing one of our own would shut rclpy down under it)."""
+    from helpers import Graph
     from imap_interfaces.srv import Capture
 
     tmp = tmp_path_factory.mktemp("view_camera")
     (tmp / "graph.yaml").write_text(GRAPH % {"scene": SCENE})
     bag, rrd = str(tmp / "camera.mcap"), str(tmp / "camera.rrd")
     with Graph(str(tmp / "graph.yaml"), "--timeout", "240", timeout=240):
-        client = ClientNode("view_camera_test")
         recorder = Recorder(bag)
         try:
             recorder.wait_for(TOPICS)
@@ -107,7 +107,6 @@ def run(tmp_path_factory):
                 replies.append(rep)
         finally:
             stopped = recorder.stop()
-            client.close()
     assert stopped == 0, "".join(recorder.lines)
     start = time.monotonic()
     view = subprocess.run(["imap", "view", bag, "--rrd", rrd], capture_output=True, text=True, timeout=120)
