@@ -53,3 +53,4 @@ def view_configuration(robot, scene: Scene, camera_pose: np.ndarray, start: np.n
         if q is not None:
             return q, view
     return None
+
