@@ -64,9 +64,7 @@ def _world(a):
 
 def camera_pose(robot, state: JointState) -> np.ndarray:
     """The optical frame in the world for a robot state (joints the robot lacks are ignored)."""
-    keep = [i for i, n in enumerate(state.name) if n in robot.index and i < len(state.position)]
-    msg = JointState(name=[state.name[i] for i in keep], position=[state.position[i] for i in keep])
-    return robot.frame_pose(convert.configuration(robot, msg), "camera")
+    return robot.frame_pose(convert.known_configuration(robot, state), "camera")
 
 
 def image_msg(depth: np.ndarray, stamp, frame: str = "camera") -> Image:

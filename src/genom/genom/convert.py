@@ -118,3 +118,11 @@ def configuration(robot, msg: JointState, base=None) -> np.ndarray:
         raise ValueError(f"{len(msg.name)} names but {len(msg.position)} positions")
     q[indices(robot, list(msg.name))] = msg.position
     return q
+
+
+def known_configuration(robot, state: JointState) -> np.ndarray:
+    """`configuration` of a robot state poster, the joints this robot lacks ignored (the base and
+    arm of a state that also names another hand's fingers, say)."""
+    keep = [i for i, n in enumerate(state.name) if n in robot.index and i < len(state.position)]
+    return configuration(robot, JointState(name=[state.name[i] for i in keep],
+                                           position=[state.position[i] for i in keep]))

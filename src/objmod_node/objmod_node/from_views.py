@@ -31,6 +31,7 @@ from sensor_msgs.msg import JointState
 
 from camera_node.node import depth_of, intrinsics_of
 from imap_core.raycast import Caster
+from imap_robots.scene import Scene
 
 from . import surface, tsdf, view_reach, views
 from . import model
@@ -77,25 +78,27 @@ def region(c, req):
     return lower, lower + size, floor
 
 
-def _obstacles(c, lower, upper, exclude: str):
-    """The known world (furniture and models, the one being rebuilt aside) and the region's box, as
-    (name, vertices, faces, pose)."""
+def _region_box(lower, upper):
+    """The region's box as (name, vertices, faces, pose): an obstacle of the views' configurations."""
+    box = trimesh.creation.box(extents=upper - lower)
+    pose = np.eye(4)
+    pose[:3, 3] = (lower + upper) / 2
+    return "region", np.asarray(box.vertices), np.asarray(box.faces), pose
+
+
+def _obstacles(c, region, exclude: str):
+    """The known world (furniture and models, the one being rebuilt aside) and the region's box."""
     with c.ids.lock:
         out = [(x.id, x.vertices, x.faces, x.pose) for x in c.ids.world.models.values()
                if x.id != exclude and x.id not in c.ids.world.attached]
-    box = trimesh.creation.box(extents=upper - lower)
-    pose = np.eye(4)
-    pose[:3, 3] = (lower + upper) / 2
-    return out + [("region", np.asarray(box.vertices), np.asarray(box.faces), pose)]
+    return out + [region]
 
 
-def _region_msg(lower, upper) -> ObjectModel:
+def _region_msg(region) -> ObjectModel:
     """The region's box as an extra obstacle of gP's path planning."""
-    box = trimesh.creation.box(extents=upper - lower)
-    pose = np.eye(4)
-    pose[:3, 3] = (lower + upper) / 2
-    msg = ObjectModel(id="region", source="box", pose=convert.pose_msg(pose), fixed=True)
-    msg.mesh = convert.mesh_msg(np.asarray(box.vertices), np.asarray(box.faces))
+    name, v, f, pose = region
+    msg = ObjectModel(id=name, source="box", pose=convert.pose_msg(pose), fixed=True)
+    msg.mesh = convert.mesh_msg(v, f)
     return msg
 
 
@@ -104,9 +107,7 @@ def _state(a):
     state = a.expect("state")
     if state is None:
         raise GenomError("objmod::no_robot_state", f"nothing received on /{a.params.qarm}/state yet")
-    keep = [i for i, n in enumerate(state.name) if n in robot.index and i < len(state.position)]
-    msg = JointState(name=[state.name[i] for i in keep], position=[state.position[i] for i in keep])
-    return robot, convert.configuration(robot, msg)
+    return robot, convert.known_configuration(robot, state)
 
 
 def start(a):
@@ -123,8 +124,9 @@ def start(a):
     L.cells = views.cells(L.target, a.params.view_radius)
     L.taken, L.refused, L.poses = [], set(), []
     L.rng = np.random.default_rng(r.seed)
-    L.scene = view_reach.known_world(a.ids.robots[a.params.qarm][0], _obstacles(a, L.lower, L.upper, r.id))
-    L.region_msg = _region_msg(L.lower, L.upper)
+    box = _region_box(L.lower, L.upper)
+    L.scene = Scene(a.ids.robots[a.params.qarm][0], _obstacles(a, box, r.id))
+    L.region_msg = _region_msg(box)
     L.capture_s = L.motion_s = L.fusion_s = 0.0
     L.want = r.views or (0 if r.coverage else DEFAULT_VIEWS)
     L.max_views = r.max_views or max(MAX_VIEWS, r.views)

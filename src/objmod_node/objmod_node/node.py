@@ -119,9 +119,7 @@ def _readers(c, poster: str) -> int:
 
 def _tool_pose(robot, state: JointState) -> np.ndarray:
     """The tool frame in the world for a robot state (joints this robot lacks are ignored)."""
-    keep = [i for i, n in enumerate(state.name) if n in robot.index and i < len(state.position)]
-    msg = JointState(name=[state.name[i] for i in keep], position=[state.position[i] for i in keep])
-    return robot.frame_pose(convert.configuration(robot, msg), "tool")
+    return robot.frame_pose(convert.known_configuration(robot, state), "tool")
 
 
 def _robot(c, name: str):

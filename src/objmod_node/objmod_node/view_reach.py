@@ -31,11 +31,6 @@ def rolled(camera_pose: np.ndarray, roll: float) -> np.ndarray:
     return camera_pose @ turn
 
 
-def known_world(robot, obstacles) -> Scene:
-    """The collision scene of the known world: obstacles as (name, vertices, faces, 4x4 pose)."""
-    return Scene(robot, obstacles)
-
-
 def view_configuration(robot, scene: Scene, camera_pose: np.ndarray, start: np.ndarray, target: np.ndarray,
                        rng: np.random.Generator):
     """(configuration, the camera pose it holds) for a view, or None: the rolls of `camera_pose` in
